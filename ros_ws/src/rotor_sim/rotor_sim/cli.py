@@ -1,0 +1,141 @@
+"""``python -m rotor_sim``: the offline command line.
+
+Sub-commands: ``simulate`` (this module).  Errors the user can fix are one
+line on stderr and exit code 2, with no traceback and no output file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from typing import Sequence
+
+from .cases import load_params_file, resolve_run
+from .errors import ParameterError, RotorSimError, SimulationError
+from .params import BearingModel, parse_assignment
+from .progress import ProgressBar
+
+log = logging.getLogger("rotor_sim")
+
+#: With no --sample-rate, output every step but at most this many samples per simulated second.
+DEFAULT_MAX_SAMPLE_RATE = 2000.0
+
+EXIT_USAGE = 2
+EXIT_SIMULATION = 3
+
+
+class UsageError(Exception):
+    """A command-line mistake; printed as one line, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, no usage dump
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def _positive_float(name: str):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got {text!r}") from None
+        if not value > 0 or value != value or value == float("inf"):
+            raise argparse.ArgumentTypeError(f"{name} must be > 0, got {text!r}")
+        return value
+
+    return parse
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="python -m rotor_sim", description="rotor_sim offline tools")
+    parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    sim = sub.add_parser("simulate", help="integrate one case of Table 1 and write the trajectory")
+    sim.add_argument("--case", type=int, required=True, help="Table 1 case, 1-5")
+    sim.add_argument("--bearing", default="uncavitated", help="uncavitated (default) or cavitated")
+    sim.add_argument("--duration", type=_positive_float("--duration"), help="simulated time, s (default: the Table's)")
+    sim.add_argument("--dt", type=_positive_float("--dt"), help="RK4 step, s (default: the Table's)")
+    sim.add_argument(
+        "--sample-rate",
+        type=_positive_float("--sample-rate"),
+        help=f"output rate, Hz; a whole number of steps (default: every step, at most {DEFAULT_MAX_SAMPLE_RATE:g} Hz)",
+    )
+    sim.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="override a parameter (SI; speed in Hz)")
+    sim.add_argument("--params", metavar="FILE.yaml", help="YAML file of parameter overrides")
+    sim.add_argument("--out", required=True, metavar="FILE.npz|FILE.csv", help="output file")
+    sim.set_defaults(func=cmd_simulate)
+    return parser
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from .output import write_samples
+    from .simulation import run, steps_per_sample
+
+    if args.out and not args.out.lower().endswith((".npz", ".csv")):
+        raise ParameterError("--out", f"unknown file type for {args.out!r}; use .npz or .csv")
+    BearingModel.parse(args.bearing)
+    overrides: dict[str, float] = {}
+    if args.params:
+        overrides.update(load_params_file(args.params))
+    for item in args.set:
+        name, value = parse_assignment(item)
+        overrides[name] = value
+    cfg = resolve_run(args.case, args.bearing, overrides, dt=args.dt, duration=args.duration)
+    stride = steps_per_sample(cfg.dt, args.sample_rate, DEFAULT_MAX_SAMPLE_RATE)
+    n_steps = int(round(cfg.duration / cfg.dt))
+    log.info(
+        "case %s %s: %d RK4 steps of %g s, a sample every %d steps", cfg.case, cfg.bearing.value, n_steps, cfg.dt, stride
+    )
+    bar = ProgressBar(f"case {cfg.case} {cfg.bearing.value}")
+    try:
+        samples = run(cfg.params, cfg.bearing, cfg.dt, cfg.duration, stride=stride, progress=bar)
+    finally:
+        bar.close()
+    meta = cfg.metadata()
+    meta.update(
+        sample_rate=1.0 / (stride * cfg.dt),
+        steps_per_sample=stride,
+        status="ok" if samples.error is None else "stopped",
+        columns_units={"t": "s", "xc": "m", "yc": "m", "xj": "m", "yj": "m", "vxc": "m/s", "vyc": "m/s", "theta": "rad", "omega": "rad/s"},
+    )
+    if samples.error is not None:
+        meta["error"] = {"message": str(samples.error), "time": samples.error.time, "eccentricity": samples.error.eccentricity}
+    path = write_samples(args.out, samples, meta)
+    if samples.error is not None:
+        print(f"rotor_sim simulate: error: {samples.error}; wrote the {len(samples)} samples before it to {path}", file=sys.stderr)
+        return EXIT_SIMULATION
+    log.info("wrote %d samples to %s", len(samples), path)
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except UsageError as exc:
+        print(f"{exc}", file=sys.stderr)
+        return EXIT_USAGE
+    logging.basicConfig(
+        level=logging.DEBUG if args.verbose else logging.INFO, format="%(name)s: %(message)s", stream=sys.stderr
+    )
+    try:
+        return int(args.func(args) or 0)
+    except ParameterError as exc:
+        print(f"rotor_sim {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except SimulationError as exc:
+        print(f"rotor_sim {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_SIMULATION
+    except RotorSimError as exc:
+        print(f"rotor_sim {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"rotor_sim {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+def console_main() -> None:
+    """Console-script wrapper (``ros2 run rotor_sim rotor_sim simulate ...``)."""
+    sys.exit(main())

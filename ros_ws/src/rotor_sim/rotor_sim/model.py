@@ -1,0 +1,341 @@
+"""Equations (4)-(13) of the seed paper, compiled with numba.
+
+State vector (SI): ``[xc, vxc, yc, vyc, xj, yj]`` -- disc centre position and
+velocity, journal centre position.  The journal is massless, so Eqs. (12)-(13)
+are a force balance: the fluid-film force is affine in the journal velocity,
+``F = f0(r_j, omega) + D(r_j) v_j``, and every evaluation solves the 2x2 system
+``D v_j = -k (r_c - r_j) - f0`` for ``v_j`` (the paper's auxiliary variables,
+Eqs. (14)-(22), do the same in Simulink).
+
+Forces are written in Cartesian form.  With ``r = (xj, yj)``, ``e = |r|``,
+``eps = e / c``, unit vectors ``r_hat = r / e`` (the paper's radial direction,
+Eq. (9): x = e sin(psi), y = -e cos(psi)) and ``t_hat = (-yj, xj) / e`` (the
+direction of increasing psi), Eq. (8) is ``F = Fr r_hat + Ft t_hat``;
+``eps_dot = (r_hat . v) / c`` and ``psi_dot = (t_hat . v) / e``.  Every term
+then carries ``e`` in its numerator except the projectors ``r_hat r_hat^T``
+etc. and the constant supply-pressure term ``2 R L p0 t_hat`` of Eq. (7),
+whose direction is undefined at e = 0.  At exactly e = 0 the projectors take
+their average over all directions (``I / 2``) and ``t_hat`` is taken as 0; for
+e > 0 nothing is regularised, the expressions are the paper's.
+
+Rotation: the shaft turns counter-clockwise (from -y towards +x), shaft angle
+``theta(t) = theta_ref + omega_ref tau + alpha tau^2 / 2`` with
+``tau = t - t_ref``; with ``alpha = 0`` and ``theta_ref = t_ref = 0`` this is
+the paper's ``omega t``.  The unbalance force follows from the mass centre at
+``r_c + u (sin theta, -cos theta)``, so a speed ramp adds the ``alpha`` terms
+and at constant speed it is exactly the right-hand side of Eqs. (10)-(11).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+#: Model codes passed to the kernels.
+UNCAVITATED = 0
+CAVITATED = 1
+
+#: Status codes returned by :func:`rk4_integrate`.
+STATUS_OK = 0
+STATUS_WALL = 1
+STATUS_NONFINITE = 2
+
+STATE_NAMES = ("xc", "vxc", "yc", "vyc", "xj", "yj")
+STATE_SIZE = 6
+
+_PI = math.pi
+
+
+@njit(cache=True, inline="always")
+def film_coefficients(xj, yj, omega, model, coef, c, supply_force):
+    """Affine form of the fluid-film force on the journal.
+
+    Parameters
+    ----------
+    xj, yj : float
+        Journal centre, m.
+    omega : float
+        Shaft speed, rad/s.
+    model : int
+        :data:`UNCAVITATED` (Eqs. 4-5) or :data:`CAVITATED` (Eqs. 6-7).
+    coef : float
+        mu R L (L/c)^2, N s.
+    c : float
+        Radial clearance, m.
+    supply_force : float
+        2 R L p0, N (used by the cavitated model only).
+
+    Returns
+    -------
+    tuple
+        ``(f0x, f0y, dxx, dxy, dyx, dyy, eps2)``: the velocity-independent
+        force (N), the damping matrix (N s/m) such that
+        ``F = f0 + D v_j``, and eps^2.  ``eps2 >= 1`` means the journal is at
+        or beyond the wall and the other values are meaningless.
+    """
+    e2 = xj * xj + yj * yj
+    eps2 = e2 / (c * c)
+    q = 1.0 - eps2
+    if q <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, eps2
+    sq = math.sqrt(q)
+    q32 = q * sq
+    q52 = q32 * q
+    e = math.sqrt(e2)
+    if e2 > 0.0:
+        inv = 1.0 / e2
+        rr_xx = xj * xj * inv
+        rr_xy = xj * yj * inv
+        rr_yy = yj * yj * inv
+        tx = -yj / e
+        ty = xj / e
+    else:
+        # Direction-average of the projectors; t_hat undefined -> 0.
+        rr_xx = 0.5
+        rr_xy = 0.0
+        rr_yy = 0.5
+        tx = 0.0
+        ty = 0.0
+    # t_hat t_hat^T = I - r_hat r_hat^T
+    tt_xx = 1.0 - rr_xx
+    tt_xy = -rr_xy
+    tt_yy = 1.0 - rr_yy
+    if model == UNCAVITATED:
+        # Eq. (5): Ft = K (omega - 2 psi_dot) eps / (2 q^1.5)
+        a = coef * omega / (2.0 * c * q32)
+        f0x = -a * yj
+        f0y = a * xj
+        # Eq. (4): Fr = -K pi (1 + 2 eps^2) eps_dot / q^2.5
+        d_rr = -coef * _PI * (1.0 + 2.0 * eps2) / (c * q52)
+        d_tt = -coef / (c * q32)
+        d_x = 0.0
+    else:
+        q2 = q * q
+        # Eq. (6), omega part: -K omega eps^2 / q^2 r_hat = -K omega e r / (c^2 q^2)
+        b = coef * omega * e / (c * c * q2)
+        # Eq. (7), omega part: K omega pi eps / (4 q^1.5) t_hat = K omega pi (-y, x) / (4 c q^1.5)
+        a = coef * omega * _PI / (4.0 * c * q32)
+        f0x = -b * xj - a * yj + supply_force * tx
+        f0y = -b * yj + a * xj + supply_force * ty
+        d_rr = -coef * _PI * (1.0 + 2.0 * eps2) / (2.0 * c * q52)
+        d_tt = -coef * _PI / (2.0 * c * q32)
+        # psi_dot term of (6) and eps_dot term of (7): both 2 K eps / (c q^2)
+        d_x = 2.0 * coef * math.sqrt(eps2) / (c * q2)
+    # D = d_rr rr^T + d_tt tt^T + d_x (r t^T + t r^T); r t^T + t r^T is
+    # [[-2xy, x^2 - y^2], [x^2 - y^2, 2xy]] / e^2 (zero on average at e = 0).
+    sym_xx = -2.0 * rr_xy
+    sym_xy = rr_xx - rr_yy
+    dxx = d_rr * rr_xx + d_tt * tt_xx + d_x * sym_xx
+    dxy = d_rr * rr_xy + d_tt * tt_xy + d_x * sym_xy
+    dyy = d_rr * rr_yy + d_tt * tt_yy - d_x * sym_xx
+    return f0x, f0y, dxx, dxy, dxy, dyy, eps2
+
+
+@njit(cache=True)
+def fluid_force(xj, yj, vxj, vyj, omega, model, coef, c, supply_force):
+    """Fluid-film force on the journal, Eqs. (4)-(8), Cartesian.
+
+    Parameters are those of :func:`film_coefficients` plus the journal
+    velocity ``vxj, vyj`` (m/s).  Returns ``(Fx, Fy)`` in N, or NaNs when the
+    journal is at the wall (callers in the core never pass such a state).
+    """
+    f0x, f0y, dxx, dxy, dyx, dyy, eps2 = film_coefficients(xj, yj, omega, model, coef, c, supply_force)
+    if eps2 >= 1.0:
+        return math.nan, math.nan
+    return f0x + dxx * vxj + dxy * vyj, f0y + dyx * vxj + dyy * vyj
+
+
+@njit(cache=True, inline="always")
+def _rhs(xc, vxc, yc, vyc, xj, yj, theta, omega, alpha, model, m, k, mu_u, coef, c, supply_force, weight, wall2):
+    """Right-hand side of Eqs. (10)-(13); last value is False at the wall."""
+    s = math.sin(theta)
+    co = math.cos(theta)
+    sx = k * (xc - xj)
+    sy = k * (yc - yj)
+    w2 = omega * omega
+    ax = (-sx + mu_u * (w2 * s - alpha * co)) / m
+    ay = (-sy - mu_u * (w2 * co + alpha * s) - weight) / m
+    f0x, f0y, dxx, dxy, dyx, dyy, eps2 = film_coefficients(xj, yj, omega, model, coef, c, supply_force)
+    if eps2 >= wall2:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
+    # Eqs. (12)-(13): f0 + D v = -k (r_c - r_j)
+    gx = -sx - f0x
+    gy = -sy - f0y
+    det = dxx * dyy - dxy * dyx
+    vxj = (gx * dyy - dxy * gy) / det
+    vyj = (dxx * gy - dyx * gx) / det
+    return vxc, ax, vyc, ay, vxj, vyj, True
+
+
+@njit(cache=True)
+def rk4_integrate(
+    y,
+    t_origin,
+    i0,
+    n_steps,
+    dt,
+    t_ref,
+    theta_ref,
+    omega_ref,
+    alpha,
+    model,
+    m,
+    k,
+    unbalance,
+    coef,
+    c,
+    supply_force,
+    weight,
+    wall_eccentricity,
+    stride,
+    out,
+    out_t,
+):
+    """Advance ``y`` by up to ``n_steps`` classical RK4 steps (the paper's ode4).
+
+    Parameters
+    ----------
+    y : ndarray, shape (6,)
+        State at step ``i0``; overwritten with the last good state.
+    t_origin : float
+        Time of step 0, s; step ``i`` is at ``t_origin + i * dt`` (times are
+        computed from the step index, never accumulated).
+    i0 : int
+        Global index of the step ``y`` is at.
+    n_steps : int
+        Steps to take.
+    dt : float
+        Step, s.
+    t_ref, theta_ref, omega_ref, alpha : float
+        Speed law: ``omega(t) = omega_ref + alpha (t - t_ref)`` rad/s and the
+        shaft angle ``theta`` of the module docstring (rad, rad/s, rad/s^2).
+    model : int
+        :data:`UNCAVITATED` or :data:`CAVITATED`.
+    m, k, unbalance, coef, c, supply_force, weight : float
+        kg, N/m, m, N s, m, N, N (see :class:`rotor_sim.params.RotorParams`).
+    wall_eccentricity : float
+        Stop when any RK4 stage has eps >= this.
+    stride : int
+        Write the state to ``out`` after every step whose global index is a
+        multiple of ``stride``.
+    out : ndarray, shape (n, 6)
+        Sample buffer (large enough for ``n_steps // stride + 1`` rows).
+    out_t : ndarray, shape (n,)
+        Sample times, s.
+
+    Returns
+    -------
+    tuple of int
+        ``(status, steps_done, samples_written)``.
+    """
+    wall2 = wall_eccentricity * wall_eccentricity
+    mu_u = m * unbalance
+    h = dt
+    h2 = 0.5 * dt
+    h6 = dt / 6.0
+    y0 = y[0]
+    y1 = y[1]
+    y2 = y[2]
+    y3 = y[3]
+    y4 = y[4]
+    y5 = y[5]
+    written = 0
+    for n in range(n_steps):
+        i = i0 + n
+        t = t_origin + i * h
+        tau = t - t_ref
+        tau_m = tau + h2
+        tau_e = tau + h
+        th1 = theta_ref + tau * (omega_ref + 0.5 * alpha * tau)
+        th2 = theta_ref + tau_m * (omega_ref + 0.5 * alpha * tau_m)
+        th4 = theta_ref + tau_e * (omega_ref + 0.5 * alpha * tau_e)
+        w1 = omega_ref + alpha * tau
+        w2 = omega_ref + alpha * tau_m
+        w4 = omega_ref + alpha * tau_e
+        k10, k11, k12, k13, k14, k15, ok = _rhs(
+            y0, y1, y2, y3, y4, y5, th1, w1, alpha, model, m, k, mu_u, coef, c, supply_force, weight, wall2
+        )
+        if not ok:
+            return STATUS_WALL, n, written
+        k20, k21, k22, k23, k24, k25, ok = _rhs(
+            y0 + h2 * k10, y1 + h2 * k11, y2 + h2 * k12, y3 + h2 * k13, y4 + h2 * k14, y5 + h2 * k15,
+            th2, w2, alpha, model, m, k, mu_u, coef, c, supply_force, weight, wall2,
+        )
+        if not ok:
+            return STATUS_WALL, n, written
+        k30, k31, k32, k33, k34, k35, ok = _rhs(
+            y0 + h2 * k20, y1 + h2 * k21, y2 + h2 * k22, y3 + h2 * k23, y4 + h2 * k24, y5 + h2 * k25,
+            th2, w2, alpha, model, m, k, mu_u, coef, c, supply_force, weight, wall2,
+        )
+        if not ok:
+            return STATUS_WALL, n, written
+        k40, k41, k42, k43, k44, k45, ok = _rhs(
+            y0 + h * k30, y1 + h * k31, y2 + h * k32, y3 + h * k33, y4 + h * k34, y5 + h * k35,
+            th4, w4, alpha, model, m, k, mu_u, coef, c, supply_force, weight, wall2,
+        )
+        if not ok:
+            return STATUS_WALL, n, written
+        n0 = y0 + h6 * (k10 + 2.0 * (k20 + k30) + k40)
+        n1 = y1 + h6 * (k11 + 2.0 * (k21 + k31) + k41)
+        n2 = y2 + h6 * (k12 + 2.0 * (k22 + k32) + k42)
+        n3 = y3 + h6 * (k13 + 2.0 * (k23 + k33) + k43)
+        n4 = y4 + h6 * (k14 + 2.0 * (k24 + k34) + k44)
+        n5 = y5 + h6 * (k15 + 2.0 * (k25 + k35) + k45)
+        if not (math.isfinite(n0 + n1 + n2 + n3) and math.isfinite(n4 + n5)):
+            return STATUS_NONFINITE, n, written
+        if (n4 * n4 + n5 * n5) >= wall2 * c * c:
+            return STATUS_WALL, n, written
+        y0, y1, y2, y3, y4, y5 = n0, n1, n2, n3, n4, n5
+        y[0] = y0
+        y[1] = y1
+        y[2] = y2
+        y[3] = y3
+        y[4] = y4
+        y[5] = y5
+        if (i + 1) % stride == 0:
+            out[written, 0] = y0
+            out[written, 1] = y1
+            out[written, 2] = y2
+            out[written, 3] = y3
+            out[written, 4] = y4
+            out[written, 5] = y5
+            out_t[written] = t_origin + (i + 1) * h
+            written += 1
+    return STATUS_OK, n_steps, written
+
+
+def journal_velocity(state, theta: float, omega: float, alpha: float, model: int, params) -> tuple[float, float]:
+    """Journal velocity (m/s) implied by Eqs. (12)-(13) at ``state`` (for outputs and tests)."""
+    d = _rhs_py(state, theta, omega, alpha, model, params)
+    return d[4], d[5]
+
+
+def _rhs_py(state, theta, omega, alpha, model, params):
+    y = np.asarray(state, dtype=np.float64)
+    res = _rhs_jit(
+        y[0], y[1], y[2], y[3], y[4], y[5], theta, omega, alpha, model,
+        params.mass, params.stiffness, params.mass * params.unbalance, params.bearing_coefficient,
+        params.clearance, params.supply_force, params.static_load, params.wall_eccentricity ** 2,
+    )
+    return res
+
+
+@njit(cache=True)
+def _rhs_jit(xc, vxc, yc, vyc, xj, yj, theta, omega, alpha, model, m, k, mu_u, coef, c, supply_force, weight, wall2):
+    return _rhs(xc, vxc, yc, vyc, xj, yj, theta, omega, alpha, model, m, k, mu_u, coef, c, supply_force, weight, wall2)
+
+
+def derivatives(state, t: float, params, model: int) -> np.ndarray:
+    """State derivative at constant speed (``theta = omega t``), for tests and tools.
+
+    Returns
+    -------
+    ndarray, shape (6,)
+        ``[vxc, axc, vyc, ayc, vxj, vyj]``; raises ValueError at the wall.
+    """
+    res = _rhs_py(state, params.omega * t, params.omega, 0.0, model, params)
+    if not res[6]:
+        raise ValueError("journal at or beyond the wall")
+    return np.array(res[:6])
