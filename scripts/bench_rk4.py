@@ -34,7 +34,7 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=10_000_000)
     args = ap.parse_args()
     ok = True
-    for case, bearing in ((2, "uncavitated"), (1, "cavitated")):
+    for case, bearing in ((2, "uncavitated"), (4, "cavitated")):
         for stride in (1, 5):
             rate = max(measure(case, bearing, args.steps, stride) for _ in range(3))
             ok &= rate >= TARGET

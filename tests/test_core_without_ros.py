@@ -8,7 +8,7 @@ from pathlib import Path
 import rotor_sim
 
 PKG = Path(rotor_sim.__file__).resolve().parent
-CORE = sorted(p for p in PKG.glob("*.py") if not p.name.endswith("_node.py") and p.name != "ros_util.py")
+CORE = sorted(p for p in PKG.glob("*.py") if not p.name.endswith("_node.py") and p.name != "ros_common.py")
 
 BLOCKER = """
 import sys, importlib.abc

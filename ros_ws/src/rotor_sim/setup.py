@@ -26,6 +26,7 @@ setup(
     entry_points={
         "console_scripts": [
             "rotor_sim = rotor_sim.cli:console_main",
+            "simulator = rotor_sim.simulator_node:main",
         ],
     },
 )

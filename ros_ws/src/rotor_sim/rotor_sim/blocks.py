@@ -1,0 +1,130 @@
+"""Layout of a probe block: the binary format of ``probes/<plane>`` messages.
+
+A block is a ``sensor_msgs/PointCloud2`` following the LiDAR convention of
+per-point time fields: ``header.stamp`` is the simulated time of the first
+sample; each point has four little-endian float64 fields
+
+=======  ====  =====================================================
+field    unit  meaning
+=======  ====  =====================================================
+t        s     time of the sample since ``header.stamp``
+x        m     reading of the X probe (along its axis)
+y        m     reading of the Y probe (along its axis)
+phase    rad   shaft angle since the once-per-revolution mark, [0, 2 pi)
+=======  ====  =====================================================
+
+This module knows only bytes and numpy arrays (no rclpy), so a bag reader,
+the analyzer and the tests use the same definition as the simulator.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import RotorSimError
+
+FIELD_NAMES = ("t", "x", "y", "phase")
+#: numpy dtype of one point (little-endian float64 x 4, 32 bytes).
+POINT_DTYPE = np.dtype([(name, "<f8") for name in FIELD_NAMES])
+POINT_STEP = POINT_DTYPE.itemsize
+#: PointField datatype code of FLOAT64 (sensor_msgs/PointField).
+FLOAT64 = 8
+#: Frame ids naming the probe planes.
+FRAMES = {"disc": "rotor_sim/disc_probes", "journal": "rotor_sim/journal_probes"}
+
+
+class BlockFormatError(RotorSimError):
+    """A message does not have the probe-block layout."""
+
+
+@dataclass(frozen=True)
+class ProbeBlock:
+    """One block of one probe plane, as arrays.
+
+    Attributes
+    ----------
+    stamp_ns : int
+        Simulated time of the first sample, ns.
+    t : ndarray
+        Sample times since the stamp, s.
+    x, y : ndarray
+        X and Y probe readings, m.
+    phase : ndarray
+        Keyphasor phase, rad.
+    frame_id : str
+        Probe plane.
+    """
+
+    stamp_ns: int
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    phase: np.ndarray
+    frame_id: str = ""
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    @property
+    def times(self) -> np.ndarray:
+        """Absolute sample times, s."""
+        return self.stamp_ns * 1e-9 + self.t
+
+
+def pack(t: np.ndarray, x: np.ndarray, y: np.ndarray, phase: np.ndarray) -> bytes:
+    """Point data of a block (``width * POINT_STEP`` bytes)."""
+    pts = np.empty(len(t), dtype=POINT_DTYPE)
+    pts["t"] = t
+    pts["x"] = x
+    pts["y"] = y
+    pts["phase"] = phase
+    if not np.all(np.isfinite(pts.view("<f8"))):
+        raise BlockFormatError("refusing to pack non-finite samples")
+    return pts.tobytes()
+
+
+def unpack(data: bytes | bytearray | memoryview, fields: list[tuple[str, int, int]], point_step: int,
+           width: int, height: int = 1, is_bigendian: bool = False) -> np.ndarray:
+    """Decode PointCloud2 point data into a structured array with :data:`FIELD_NAMES`.
+
+    Parameters
+    ----------
+    fields : list of (name, offset, datatype)
+        The message's PointFields.
+    Raises
+    ------
+    BlockFormatError
+        Missing fields, a field that is not FLOAT64, or a size mismatch.
+    """
+    by_name = {name: (offset, dtype) for name, offset, dtype in fields}
+    missing = [n for n in FIELD_NAMES if n not in by_name]
+    if missing:
+        raise BlockFormatError(f"probe block lacks fields {missing}")
+    if any(by_name[n][1] != FLOAT64 for n in FIELD_NAMES):
+        raise BlockFormatError("probe block fields must be FLOAT64")
+    n = width * height
+    buf = memoryview(data).cast("B") if not isinstance(data, (bytes, bytearray)) else data
+    if len(buf) < n * point_step:
+        raise BlockFormatError(f"probe block holds {len(buf)} bytes, expected {n * point_step}")
+    order = ">" if is_bigendian else "<"
+    dtype = np.dtype({"names": list(FIELD_NAMES), "formats": [order + "f8"] * 4,
+                      "offsets": [by_name[n][0] for n in FIELD_NAMES], "itemsize": point_step})
+    return np.frombuffer(buf, dtype=dtype, count=n)
+
+
+def stamp_to_ns(sec: int, nanosec: int) -> int:
+    return int(sec) * 1_000_000_000 + int(nanosec)
+
+
+def ns_to_stamp(ns: int) -> tuple[int, int]:
+    return divmod(int(ns), 1_000_000_000)
+
+
+def wrap_phase(theta: np.ndarray) -> np.ndarray:
+    """Shaft angle since the once-per-revolution mark, in [0, 2 pi)."""
+    p = np.mod(theta, 2.0 * math.pi)
+    p[p >= 2.0 * math.pi] = 0.0
+    return p

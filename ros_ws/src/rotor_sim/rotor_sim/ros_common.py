@@ -1,0 +1,207 @@
+"""Pieces every rotor_sim node shares: the only module besides ``*_node.py`` that imports rclpy.
+
+* :func:`run_node`: the Jazzy ``main()`` (spin, clean shutdown on SIGINT and
+  SIGTERM, one log line and exit code 2 for bad start-up parameters).
+* :class:`ParameterSet`: declare parameters once, with descriptors that carry
+  the unit and range, and read them back as plain Python values.
+* Conversions between core objects and messages: probe blocks
+  (``sensor_msgs/PointCloud2``), times, diagnostics.
+* QoS profiles.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+from typing import Any, Callable, Iterable
+
+import rclpy
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import PointCloud2, PointField
+
+from . import blocks
+from .errors import ParameterError, RotorSimError
+
+#: Probe blocks: reliable (a best-effort subscriber matches too), deep enough
+#: for several seconds of blocks so a recorder that stalls briefly loses nothing.
+PROBE_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+#: Low-rate state topics (shaft, diagnostics, features).
+STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE)
+#: /clock as rosbag2 and rclpy's time source use it (they subscribe best effort).
+CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class StartupError(RotorSimError):
+    """The node cannot start (bad parameter); printed as one line, exit code 2."""
+
+
+# -- parameters ---------------------------------------------------------------
+@dataclass(frozen=True)
+class ParamDef:
+    """A parameter to declare: name, default, text, and whether it may change at run time."""
+
+    name: str
+    default: Any
+    description: str
+    read_only: bool = True
+    constraints: str = ""
+
+
+class ParameterSet:
+    """Declares a node's parameters once and reads them back as Python values.
+
+    Floating-point parameters accept integers too (``-p speed:=100``), so they
+    are declared with dynamic typing and checked in the node's validation
+    callback instead of by the descriptor's type.
+    """
+
+    def __init__(self, node: Node) -> None:
+        self.node = node
+        self.defs: dict[str, ParamDef] = {}
+
+    def declare(self, defs: Iterable[ParamDef]) -> None:
+        for d in defs:
+            is_float = isinstance(d.default, float)
+            desc = ParameterDescriptor(
+                name=d.name, description=d.description, read_only=d.read_only,
+                additional_constraints=d.constraints, dynamic_typing=is_float,
+            )
+            try:
+                self.node.declare_parameter(d.name, d.default, desc)
+            except rclpy.exceptions.ParameterException as exc:
+                raise StartupError(f"parameter {d.name}: {exc}") from None
+            self.defs[d.name] = d
+            # type check now, with a clear message (dynamic typing admits anything)
+            self.value(d.name)
+
+    def value(self, name: str) -> Any:
+        """The parameter's value; floats come back as float whatever was typed."""
+        p = self.node.get_parameter(name)
+        return coerce(self.defs[name], p)
+
+
+def coerce(d: ParamDef, p: Parameter) -> Any:
+    """Convert a parameter to the type of its default, or raise ParameterError."""
+    v = p.value
+    if isinstance(d.default, float):
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ParameterError(d.name, f"expected a number, got {v!r}")
+        return float(v)
+    if isinstance(d.default, bool):
+        if not isinstance(v, bool):
+            raise ParameterError(d.name, f"expected true or false, got {v!r}")
+        return v
+    if isinstance(d.default, int):
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise ParameterError(d.name, f"expected an integer, got {v!r}")
+        return v
+    if isinstance(d.default, str):
+        if not isinstance(v, str):
+            raise ParameterError(d.name, f"expected a string, got {v!r}")
+        return v
+    return v
+
+
+def refuse(reason: str) -> SetParametersResult:
+    return SetParametersResult(successful=False, reason=reason)
+
+
+def accept() -> SetParametersResult:
+    return SetParametersResult(successful=True)
+
+
+# -- time and messages ----------------------------------------------------------
+def time_msg(ns: int) -> Time:
+    sec, nsec = blocks.ns_to_stamp(ns)
+    return Time(sec=sec, nanosec=nsec)
+
+
+def time_ns(stamp: Time) -> int:
+    return blocks.stamp_to_ns(stamp.sec, stamp.nanosec)
+
+
+_FIELDS = [PointField(name=n, offset=i * 8, datatype=PointField.FLOAT64, count=1) for i, n in enumerate(blocks.FIELD_NAMES)]
+
+
+def block_msg(block: blocks.ProbeBlock, frame_id: str) -> PointCloud2:
+    """A probe block as ``sensor_msgs/PointCloud2`` (layout in :mod:`rotor_sim.blocks`)."""
+    msg = PointCloud2()
+    msg.header.stamp = time_msg(block.stamp_ns)
+    msg.header.frame_id = frame_id
+    msg.height = 1
+    msg.width = len(block)
+    msg.fields = _FIELDS
+    msg.is_bigendian = False
+    msg.point_step = blocks.POINT_STEP
+    msg.row_step = blocks.POINT_STEP * len(block)
+    msg.data = blocks.pack(block.t, block.x, block.y, block.phase)
+    msg.is_dense = True
+    return msg
+
+
+def block_from_msg(msg: PointCloud2) -> blocks.ProbeBlock:
+    """Decode a probe-block message (raises :class:`blocks.BlockFormatError`)."""
+    pts = blocks.unpack(
+        msg.data, [(f.name, f.offset, f.datatype) for f in msg.fields], msg.point_step, msg.width, msg.height,
+        msg.is_bigendian,
+    )
+    return blocks.ProbeBlock(
+        time_ns(msg.header.stamp), pts["t"].copy(), pts["x"].copy(), pts["y"].copy(), pts["phase"].copy(),
+        msg.header.frame_id,
+    )
+
+
+def diagnostic(name: str, hardware_id: str, level: int, message: str, values: dict[str, Any]) -> DiagnosticStatus:
+    """A DiagnosticStatus; float values are formatted with 6 significant digits, non-finite ones as 'nan'."""
+    kv = []
+    for k, v in values.items():
+        if isinstance(v, float):
+            text = f"{v:.6g}" if math.isfinite(v) else "nan"
+        else:
+            text = str(v)
+        kv.append(KeyValue(key=k, value=text))
+    return DiagnosticStatus(level=level if isinstance(level, bytes) else bytes([level]), name=name, message=message, hardware_id=hardware_id, values=kv)
+
+
+# -- main ---------------------------------------------------------------------------
+def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> None:
+    """Create the node and spin it until shutdown, the Jazzy way.
+
+    Exit code 0 on SIGINT/SIGTERM or when the node says it is done
+    (``node.done``, a Future, completes); 2 with one log line when it cannot
+    start.
+    """
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = factory()
+        done = getattr(node, "done", None)
+        if done is not None:
+            rclpy.spin_until_future_complete(node, done)
+            code = int(done.result() or 0) if done.done() else 0
+        else:
+            rclpy.spin(node)
+    except (StartupError, ParameterError) as exc:
+        rclpy.logging.get_logger(getattr(factory, "NODE_NAME", "rotor_sim")).fatal(f"cannot start: {exc}")
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            close = getattr(node, "close", None)
+            if close is not None:
+                close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    sys.exit(code)

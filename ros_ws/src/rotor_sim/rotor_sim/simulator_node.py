@@ -1,0 +1,335 @@
+"""``ros2 run rotor_sim simulator``: the virtual rig on the ROS graph.
+
+A thin adapter: parameters in, :class:`rotor_sim.stream.RigStream` blocks out
+as messages, paced against wall time by ``time_scale``.  Physics, probe model
+and block layout live in the core.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rclpy.node import Node
+from rclpy.task import Future
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState, PointCloud2
+from std_srvs.srv import Trigger
+
+from . import ros_common as rc
+from .blocks import FRAMES
+from .cases import load_table, resolve_run
+from .errors import ParameterError
+from .params import PARAMETERS, BearingModel, check_value
+from .probe import ProbeConfig
+from .simulation import RotorSimulation, steps_per_sample
+from .stream import PLANES, RigStream, block_size
+
+#: Physical parameters that may change while the rig runs (the rest are read-only).
+RUNTIME_PHYSICAL = ("speed", "unbalance", "viscosity", "supply_pressure")
+PROBE_PARAMS = {
+    # name: (default, description, read_only)
+    "x_angle": (45.0, "X probe mounting angle from vertical, towards +x, deg", True),
+    "y_angle": (-45.0, "Y probe mounting angle from vertical, towards +x, deg", True),
+    "noise_rms": (0.0, "white noise RMS per probe, m", False),
+    "gap_offset": (0.0, "DC gap offset added to the readings, m", False),
+    "runout": (0.0, "1X mechanical/electrical runout amplitude, m", False),
+    "runout_phase": (0.0, "runout high spot from the keyphasor mark, deg", False),
+    "seed": (0, "random seed of the probe noise", True),
+}
+#: Warn when the simulation lags the requested time by more than this many blocks.
+LAG_BLOCKS = 4
+#: At time_scale 0, work at most this long (s) per timer callback so services and parameters stay responsive.
+FAST_SLICE = 0.02
+
+
+class SimulatorNode(Node):
+    """Integrates the rotor model and publishes probe blocks, shaft state, /clock and /diagnostics."""
+
+    NODE_NAME = "simulator"
+
+    def __init__(self) -> None:
+        super().__init__(self.NODE_NAME)
+        self.done = Future()
+        self.params = rc.ParameterSet(self)
+        self.params.declare([
+            rc.ParamDef("case", 2, "Table 1 case of the seed paper", constraints="1 to 5"),
+            rc.ParamDef("bearing", "uncavitated", "fluid-film model", constraints="uncavitated or cavitated"),
+        ])
+        table = load_table()
+        case = self.params.value("case")
+        try:
+            bearing = BearingModel.parse(self.params.value("bearing"))
+            base = resolve_run(case, bearing, {}, table=table)
+        except ParameterError as exc:
+            raise rc.StartupError(str(exc)) from None
+        defs = [
+            rc.ParamDef("dt", 0.0, "RK4 step, s; 0 = the Table's step for the case and model", constraints=">= 0"),
+            rc.ParamDef("sample_rate", 0.0, "probe sample rate, Hz; 0 = 1/dt; 1/(n dt) for whole n", constraints=">= 0"),
+            rc.ParamDef("publish_rate", 20.0, "blocks per simulated second; must divide sample_rate", constraints="> 0"),
+            rc.ParamDef("time_scale", 1.0, "simulated s per wall s; 0 = as fast as possible", read_only=False, constraints=">= 0"),
+            rc.ParamDef("duration", 0.0, "simulated time to run, s; 0 = until stopped", constraints=">= 0"),
+            rc.ParamDef("publish_clock", True, "publish /clock with the simulated time"),
+            rc.ParamDef("speed_ramp_rate", 0.0, "rate of runtime speed changes, Hz/s; 0 = step", read_only=False, constraints=">= 0"),
+        ]
+        for name, spec in PARAMETERS.items():
+            default = base.params.to_flat()[name]
+            defs.append(rc.ParamDef(name, float(default), f"{spec.description}, {spec.unit}",
+                                    read_only=name not in RUNTIME_PHYSICAL, constraints=spec.allowed))
+        for name, (default, text, ro) in PROBE_PARAMS.items():
+            defs.append(rc.ParamDef(f"probe.{name}", default, text, read_only=ro))
+        self.params.declare(defs)
+
+        # -- resolve and validate everything once ---------------------------------
+        try:
+            overrides = {n: self.params.value(n) for n in PARAMETERS}
+            dt = self.params.value("dt") or base.dt
+            if dt < 0 or not math.isfinite(dt):
+                raise ParameterError("dt", f"{dt:g} s is out of range: must be > 0 (or 0 for the Table's)")
+            cfg = resolve_run(case, bearing, overrides, dt=dt, table=table)
+            rate = self.params.value("sample_rate")
+            if rate < 0:
+                raise ParameterError("sample_rate", f"{rate:g} Hz is out of range: must be > 0 (or 0 for 1/dt)")
+            stride = steps_per_sample(cfg.dt, rate or None)
+            sample_rate = 1.0 / (stride * cfg.dt)
+            n_block = block_size(sample_rate, self.params.value("publish_rate"))
+            self._time_scale = self._check_time_scale(self.params.value("time_scale"))
+            self._ramp_rate = check_value("speed_ramp_rate", self.params.value("speed_ramp_rate"), _RAMP_SPEC)
+            duration = self.params.value("duration")
+            if duration < 0 or not math.isfinite(duration):
+                raise ParameterError("duration", f"{duration:g} s is out of range: must be >= 0")
+            probe = self._probe_config({})
+        except ParameterError as exc:
+            raise rc.StartupError(str(exc)) from None
+
+        self.cfg = cfg
+        self.sample_rate = sample_rate
+        self.duration = duration
+        self.stream = RigStream(RotorSimulation(cfg.params, cfg.bearing, cfg.dt), stride, n_block, probe)
+        self.block_ns = int(round(n_block / sample_rate * 1e9))
+
+        # -- interfaces --------------------------------------------------------------
+        self.pub_planes = {p: self.create_publisher(PointCloud2, f"probes/{p}", rc.PROBE_QOS) for p in PLANES}
+        self.pub_shaft = self.create_publisher(JointState, "shaft", rc.STATE_QOS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", rc.STATE_QOS)
+        self.pub_clock = (self.create_publisher(Clock, "/clock", rc.CLOCK_QOS)
+                          if self.params.value("publish_clock") else None)
+        self.create_service(Trigger, "~/reset", self._on_reset)
+        self.add_on_set_parameters_callback(self._validate_change)
+        self.add_post_set_parameters_callback(self._apply_change)
+
+        self._rtf_window: deque[tuple[float, int]] = deque()
+        self._lagging = False
+        self._last_warn = -math.inf
+        self._error_reported = False
+        self._timer = None
+        self._anchor()
+        self._schedule()
+        self.create_timer(1.0, self._publish_diagnostics)
+        self.get_logger().info(
+            f"case {case} {cfg.bearing.value}: dt {cfg.dt:g} s, {sample_rate:g} Hz, {n_block} samples/block, "
+            f"time_scale {self._time_scale:g}, speed {cfg.params.speed:g} Hz"
+        )
+
+    # -- parameter handling --------------------------------------------------------------
+    @staticmethod
+    def _check_time_scale(v: float) -> float:
+        if not (math.isfinite(v) and v >= 0):
+            raise ParameterError("time_scale", f"{v:g} is out of range: must be >= 0 (0 = as fast as possible)")
+        return v
+
+    def _probe_config(self, changes: dict) -> ProbeConfig:
+        vals = {n: changes.get(f"probe.{n}", self.params.value(f"probe.{n}")) for n in PROBE_PARAMS}
+        cfg = ProbeConfig(**vals)
+        cfg.validate()
+        return cfg
+
+    def _validate_change(self, params: list) -> "rc.SetParametersResult":
+        """Check a runtime change as a whole; refuse it with a reason, never half-apply."""
+        try:
+            changes = {}
+            for p in params:
+                if p.name not in self.params.defs:
+                    return rc.refuse(f"unknown parameter {p.name}")
+                changes[p.name] = rc.coerce(self.params.defs[p.name], p)
+            phys = {n: v for n, v in changes.items() if n in PARAMETERS}
+            if phys:
+                self.stream.sim.params.with_overrides(phys)
+            if "time_scale" in changes:
+                self._check_time_scale(changes["time_scale"])
+            if "speed_ramp_rate" in changes:
+                check_value("speed_ramp_rate", changes["speed_ramp_rate"], _RAMP_SPEC)
+            if any(n.startswith("probe.") for n in changes):
+                self._probe_config(changes)
+        except ParameterError as exc:
+            return rc.refuse(str(exc))
+        return rc.accept()
+
+    def _apply_change(self, params: list) -> None:
+        changes = {p.name: rc.coerce(self.params.defs[p.name], p) for p in params}
+        sim = self.stream.sim
+        if "speed_ramp_rate" in changes:
+            self._ramp_rate = changes["speed_ramp_rate"]
+        phys = {n: v for n, v in changes.items() if n in PARAMETERS and n != "speed"}
+        if phys:
+            sim.set_params(sim.params.with_overrides(phys))
+        if "speed" in changes:
+            sim.set_speed(changes["speed"], self._ramp_rate)
+            self.get_logger().info(
+                f"speed -> {changes['speed']:g} Hz" + (f" at {self._ramp_rate:g} Hz/s" if self._ramp_rate else "")
+            )
+        if any(n.startswith("probe.") for n in changes):
+            self.stream.set_probe(self._probe_config(changes))
+        if "time_scale" in changes:
+            self._time_scale = changes["time_scale"]
+            self._anchor()
+            self._schedule()
+
+    # -- pacing ---------------------------------------------------------------------------
+    def _anchor(self) -> None:
+        self._wall0 = time.monotonic()
+        self._sim0 = self.stream.time_ns
+
+    def _schedule(self) -> None:
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+        period = 0.001 if self._time_scale == 0 else min(0.05, self.block_ns * 1e-9 / self._time_scale)
+        self._timer = self.create_timer(max(period, 0.001), self._tick)
+
+    def _tick(self) -> None:
+        if self.stream.error is not None or self.done.done():
+            return
+        start = time.monotonic()
+        if self._time_scale == 0:
+            published = 0
+            while time.monotonic() - start < FAST_SLICE and self._step():
+                published += 1
+                if published % 8 == 0:
+                    self._backpressure()
+            return
+        target = self._sim0 + (start - self._wall0) * self._time_scale * 1e9
+        budget = start + 0.5  # never hog the executor for more than half a second
+        while self.stream.time_ns + self.block_ns <= target + 1 and time.monotonic() < budget:
+            if not self._step():
+                return
+        lag = (target - self.stream.time_ns) / self.block_ns
+        if lag > LAG_BLOCKS:
+            self._lagging = True
+            now = time.monotonic()
+            if now - self._last_warn > 5.0:
+                self._last_warn = now
+                self.get_logger().warning(
+                    f"cannot keep up with time_scale {self._time_scale:g}: achieved real-time factor "
+                    f"{self.achieved_rtf():.3g}, {lag * self.block_ns * 1e-9:.3g} s of simulated time behind"
+                )
+            if lag > 10 * LAG_BLOCKS:
+                self._anchor()  # carry no ever-growing debt: run as fast as we can from here
+        else:
+            self._lagging = False
+
+    def _backpressure(self) -> None:
+        """At time_scale 0, wait until reliable subscribers have the blocks sent so far."""
+        for pub in self.pub_planes.values():
+            if pub.get_subscription_count():
+                pub.wait_for_all_acked(rclpy.duration.Duration(seconds=1.0))
+
+    def achieved_rtf(self) -> float:
+        w = self._rtf_window
+        if len(w) < 2 or w[-1][0] <= w[0][0]:
+            return float("nan")
+        return (w[-1][1] - w[0][1]) * 1e-9 / (w[-1][0] - w[0][0])
+
+    # -- one block --------------------------------------------------------------------------
+    def _step(self) -> bool:
+        """Integrate and publish one block; False when there is nothing more to do."""
+        if self.duration and self.stream.time >= self.duration - 1e-12:
+            self._finish()
+            return False
+        block = self.stream.next_block()
+        if block is None:
+            return False
+        for plane, pub in self.pub_planes.items():
+            pub.publish(rc.block_msg(block.planes[plane], FRAMES[plane]))
+        js = JointState()
+        last_ns = block.stamp_ns + int(round(block.planes["disc"].t[-1] * 1e9))
+        js.header.stamp = rc.time_msg(last_ns)
+        js.name = ["shaft"]
+        js.position = [block.theta]
+        js.velocity = [block.omega]
+        self.pub_shaft.publish(js)
+        if self.pub_clock is not None:
+            self.pub_clock.publish(Clock(clock=rc.time_msg(block.end_ns)))
+        now = time.monotonic()
+        self._rtf_window.append((now, block.end_ns))
+        while len(self._rtf_window) > 2 and now - self._rtf_window[0][0] > 2.0:
+            self._rtf_window.popleft()
+        self._last_block = block
+        if block.error is not None:
+            if not self._error_reported:
+                self._error_reported = True
+                self.get_logger().error(f"{block.error}; integration stopped, call ~/reset to restart")
+            self._publish_diagnostics()
+            return False
+        return True
+
+    def _finish(self) -> None:
+        if not self.done.done():
+            self._publish_diagnostics()
+            self.get_logger().info(f"duration {self.duration:g} s reached; {self.stream.blocks_emitted} blocks published")
+            self.done.set_result(0)
+
+    # -- services and diagnostics -------------------------------------------------------------
+    def _on_reset(self, request, response):
+        self.stream.reset()
+        self._error_reported = False
+        self._anchor()
+        response.success = True
+        response.message = f"restarted from the initial conditions at simulated time {self.stream.time:.6g} s"
+        self.get_logger().info(response.message)
+        self._publish_diagnostics()
+        return response
+
+    def _publish_diagnostics(self) -> None:
+        sim = self.stream.sim
+        err = sim.error
+        if err is not None:
+            level, state, msg = DiagnosticStatus.ERROR, "stopped", str(err)
+        elif self.done.done():
+            level, state, msg = DiagnosticStatus.OK, "finished", "duration reached"
+        elif self._lagging:
+            level, state, msg = DiagnosticStatus.WARN, "running", "cannot keep up with the requested time_scale"
+        else:
+            level, state, msg = DiagnosticStatus.OK, "running", "running"
+        values = {
+            "state": state,
+            "case": self.cfg.case,
+            "bearing": self.cfg.bearing.value,
+            "simulated_time_s": self.stream.time,
+            "time_scale_requested": self._time_scale,
+            "real_time_factor_achieved": self.achieved_rtf(),
+            "speed_hz": sim.omega / (2 * math.pi),
+            "journal_eccentricity_ratio": sim.eccentricity,
+            "journal_attitude_deg": math.degrees(sim.attitude),
+            "blocks_published": self.stream.blocks_emitted,
+        }
+        if err is not None:
+            values["error_time_s"] = err.time + self.stream._offset_ns * 1e-9
+            values["error_eccentricity_ratio"] = err.eccentricity
+        arr = DiagnosticArray()
+        arr.header.stamp = rc.time_msg(self.stream.time_ns)
+        arr.status = [rc.diagnostic(f"{self.get_name()}: rotor model", self.get_fully_qualified_name(), level, msg, values)]
+        self.pub_diag.publish(arr)
+
+
+_RAMP_SPEC = {"speed_ramp_rate": PARAMETERS["speed"].__class__("Hz/s", "speed ramp rate", lambda v: v >= 0, ">= 0")}
+
+
+def main(args=None) -> None:
+    rc.run_node(SimulatorNode, args)
+
+
+if __name__ == "__main__":
+    main()

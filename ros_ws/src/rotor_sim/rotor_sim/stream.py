@@ -1,0 +1,189 @@
+"""The virtual rig as a stream of probe blocks (no ROS).
+
+:class:`RigStream` cuts the output of :class:`~rotor_sim.simulation.RotorSimulation`
+into blocks of consecutive samples, applies the probe model to the disc and
+journal planes and stamps everything in integer nanoseconds of simulated
+time.  Sample ``k`` of the stream is at ``k / sample_rate`` s (t = 0 is the
+initial state, as in the offline output); block ``n + 1`` starts one sample
+period after block ``n`` ends.  After a :meth:`RigStream.reset` the model
+restarts from its initial conditions while the stream clock runs on, so
+subscribers and bags never see time go backwards.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .blocks import ProbeBlock, wrap_phase
+from .errors import ParameterError, SimulationError
+from .probe import ProbeConfig, ProbePair
+from .simulation import RotorSimulation, Samples
+
+log = logging.getLogger(__name__)
+
+PLANES = ("disc", "journal")
+_PLANE_COLUMNS = {"disc": ("xc", "yc"), "journal": ("xj", "yj")}
+
+
+def block_size(sample_rate: float, publish_rate: float) -> int:
+    """Samples per block; ``sample_rate / publish_rate`` must be whole.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``publish_rate`` if it does not divide the sample rate.
+    """
+    if not (publish_rate > 0 and math.isfinite(publish_rate)):
+        raise ParameterError("publish_rate", f"must be > 0 blocks/s, got {publish_rate!r}")
+    ratio = sample_rate / publish_rate
+    n = round(ratio)
+    if n < 1 or abs(ratio - n) > 1e-6 * ratio:
+        raise ParameterError(
+            "publish_rate",
+            f"{publish_rate:g} blocks/s does not divide sample_rate = {sample_rate:g} Hz into whole blocks "
+            f"(ratio {ratio:.6g}); allowed: sample_rate / n for whole n >= 1",
+        )
+    return int(n)
+
+
+@dataclass
+class RigBlock:
+    """One block for every plane, plus the shaft state at its last sample.
+
+    Attributes
+    ----------
+    planes : dict
+        ``{"disc": ProbeBlock, "journal": ProbeBlock}``.
+    stamp_ns : int
+        Stream time of the first sample, ns.
+    end_ns : int
+        Stream time one sample period after the last sample, ns (the time the
+        simulation has reached).
+    theta, omega : float
+        Shaft angle (rad, wrapped to [0, 2 pi)) and speed (rad/s) at the last sample.
+    eccentricity, attitude : float
+        Journal eccentricity ratio and attitude angle (rad) at the last sample.
+    error : SimulationError or None
+        Set on the last block before the journal reached the wall.
+    """
+
+    planes: dict[str, ProbeBlock]
+    stamp_ns: int
+    end_ns: int
+    theta: float
+    omega: float
+    eccentricity: float
+    attitude: float
+    model_state: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(6))
+    error: SimulationError | None = None
+
+    def __len__(self) -> int:
+        return len(next(iter(self.planes.values())))
+
+
+class RigStream:
+    """Blocks of probe samples from a running simulation.
+
+    Parameters
+    ----------
+    sim : RotorSimulation
+        The model (fresh, at its initial conditions).
+    stride : int
+        RK4 steps per sample.
+    samples_per_block : int
+        Samples per block.
+    probe : ProbeConfig
+        Probe settings used for both planes (independent noise streams).
+    """
+
+    def __init__(self, sim: RotorSimulation, stride: int, samples_per_block: int, probe: ProbeConfig | None = None) -> None:
+        self.sim = sim
+        self.stride = int(stride)
+        self.samples_per_block = int(samples_per_block)
+        probe = probe or ProbeConfig()
+        self.probes = {plane: ProbePair(probe, i) for i, plane in enumerate(PLANES)}
+        self.sample_period = sim.dt * self.stride
+        self._offset_ns = 0  # stream time of the model's t = 0
+        self._next_ns = 0  # stream time of the next sample
+        self._emit_initial = True
+        self.samples_emitted = 0
+        self.blocks_emitted = 0
+
+    @property
+    def error(self) -> SimulationError | None:
+        return self.sim.error
+
+    @property
+    def time_ns(self) -> int:
+        """Stream time the simulation has reached (next sample's time), ns."""
+        return self._next_ns
+
+    @property
+    def time(self) -> float:
+        """Stream time the simulation has reached, s."""
+        return self.time_ns * 1e-9
+
+    def set_probe(self, config: ProbeConfig) -> None:
+        for p in self.probes.values():
+            p.set_config(config)
+
+    def reset(self) -> None:
+        """Restart the model from its initial conditions; the stream clock runs on."""
+        self.sim.reset()
+        self._offset_ns = self._next_ns
+        self._emit_initial = True
+
+    @staticmethod
+    def _ns(t: float) -> int:
+        return int(round(t * 1e9))
+
+    def next_block(self) -> RigBlock | None:
+        """Integrate and return the next block; None once the model has stopped.
+
+        When the journal reaches the wall inside a block, the good samples
+        before it come back as a shorter final block carrying ``error``.
+        """
+        if self.sim.error is not None:
+            return None
+        n = self.samples_per_block
+        parts: list[Samples] = []
+        if self._emit_initial:
+            parts.append(self.sim.initial_sample())
+            n -= 1
+            self._emit_initial = False
+        if n > 0:
+            parts.append(self.sim.advance(n * self.stride, self.stride))
+        t = np.concatenate([p.t for p in parts])
+        if t.size == 0:
+            return None
+        state = np.concatenate([p.state for p in parts])
+        theta = np.concatenate([p.theta for p in parts])
+        omega_last = float(parts[-1].omega[-1]) if len(parts[-1]) else float(parts[0].omega[-1])
+        stamp_ns = self._offset_ns + self._ns(t[0])
+        t_rel = t - t[0]
+        phase = wrap_phase(theta)
+        planes = {}
+        cols = {"xc": 0, "yc": 2, "xj": 4, "yj": 5}
+        for plane in PLANES:
+            cx, cy = _PLANE_COLUMNS[plane]
+            px, py = self.probes[plane].read(state[:, cols[cx]], state[:, cols[cy]], theta)
+            planes[plane] = ProbeBlock(stamp_ns, t_rel, px, py, phase, plane)
+        self.samples_emitted += t.size
+        self.blocks_emitted += 1
+        xj, yj = state[-1, 4], state[-1, 5]
+        self._next_ns = self._offset_ns + self._ns(t[-1] + self.sample_period)
+        return RigBlock(
+            planes=planes,
+            stamp_ns=stamp_ns,
+            end_ns=self._next_ns,
+            theta=float(phase[-1]),
+            omega=omega_last,
+            eccentricity=math.hypot(xj, yj) / self.sim.params.clearance,
+            attitude=math.atan2(xj, -yj),
+            model_state=state[-1].copy(),
+            error=self.sim.error,
+        )
