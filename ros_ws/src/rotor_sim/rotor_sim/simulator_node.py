@@ -204,11 +204,12 @@ class SimulatorNode(Node):
             return
         start = time.monotonic()
         if self._time_scale == 0:
-            published = 0
+            # As fast as possible.  No application-level pacing: the reliable
+            # DDS writer keeps PROBE_QOS.depth blocks for retransmission, and a
+            # subscriber whose DDS reader keeps up (KEEP_ALL or a deep queue,
+            # as the recorder uses) receives every block (see the benchmark).
             while time.monotonic() - start < FAST_SLICE and self._step():
-                published += 1
-                if published % 8 == 0:
-                    self._backpressure()
+                pass
             return
         target = self._sim0 + (start - self._wall0) * self._time_scale * 1e9
         budget = start + 0.5  # never hog the executor for more than half a second
@@ -229,12 +230,6 @@ class SimulatorNode(Node):
                 self._anchor()  # carry no ever-growing debt: run as fast as we can from here
         else:
             self._lagging = False
-
-    def _backpressure(self) -> None:
-        """At time_scale 0, wait until reliable subscribers have the blocks sent so far."""
-        for pub in self.pub_planes.values():
-            if pub.get_subscription_count():
-                pub.wait_for_all_acked(rclpy.duration.Duration(seconds=1.0))
 
     def achieved_rtf(self) -> float:
         w = self._rtf_window

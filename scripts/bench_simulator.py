@@ -1,0 +1,114 @@
+#!/usr/bin/env python3
+"""Benchmark of the simulator node through the real ROS graph (issue 3 targets).
+
+1. time_scale 0, case 2, 10 kHz, both probe planes, one subscriber (another
+   process, reliable KEEP_ALL, taking the serialized messages as a recorder
+   does) that must receive every block: simulated seconds per wall second,
+   target >= 50.
+2. time_scale 1, same stream: CPU of the simulator process, target <= 10 % of
+   one core.
+
+Run inside the environment (source scripts/env.sh):
+    python scripts/bench_simulator.py [--sim-seconds 60] [--cpu-seconds 20]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+SUBSCRIBER = r"""
+import sys, time, rclpy
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, HistoryPolicy, ReliabilityPolicy
+from sensor_msgs.msg import PointCloud2
+ns, expect = sys.argv[1], int(sys.argv[2])
+rclpy.init()
+n = Node('bench_sub')
+qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+seen = {'disc': [], 'journal': []}
+first = [None]
+import struct
+def cb(plane):
+    # raw CDR, as a recorder takes it: 4-byte encapsulation header, then header.stamp
+    def f(m):
+        if first[0] is None:
+            first[0] = time.monotonic()
+        sec, nsec = struct.unpack_from('<iI', m, 4)
+        seen[plane].append(sec * 10**9 + nsec)
+    return f
+for p in seen:
+    n.create_subscription(PointCloud2, ns + '/probes/' + p, cb(p), qos, raw=True)
+print('ready', flush=True)
+deadline = time.monotonic() + 600
+try:
+    while min(len(v) for v in seen.values()) < expect and time.monotonic() < deadline:
+        rclpy.spin_once(n, timeout_sec=0.1)
+except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+    pass
+if first[0] is None:
+    first[0] = time.monotonic()
+last = time.monotonic()
+gaps = sum(1 for v in seen.values() for a, b in zip(v, v[1:]) if b - a != 50_000_000)
+print(len(seen['disc']), len(seen['journal']), gaps, last - first[0], flush=True)
+"""
+
+
+def cpu_seconds(pid: int) -> float:
+    with open(f"/proc/{pid}/stat") as fh:
+        fields = fh.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def simulator(*args: str) -> subprocess.Popen:
+    return subprocess.Popen([shutil.which("ros2"), "run", "rotor_sim", "simulator", "--ros-args", *args],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sim-seconds", type=float, default=60.0)
+    ap.add_argument("--cpu-seconds", type=float, default=20.0)
+    a = ap.parse_args()
+    os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 1))
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+    # 1. as fast as possible, every block received
+    expect = int(round(a.sim_seconds * 20))
+    sub = subprocess.Popen([sys.executable, "-c", SUBSCRIBER, "/bench", str(expect)], stdout=subprocess.PIPE, text=True)
+    assert sub.stdout.readline().strip() == "ready"
+    time.sleep(1.0)
+    sim = simulator("-p", "case:=2", "-p", "time_scale:=0.0", "-p", f"duration:={a.sim_seconds}", "-r", "__ns:=/bench")
+    # wall time counts from the first block the subscriber receives to the last
+    n_disc, n_journal, gaps, wall = sub.stdout.readline().split()
+    sub.wait()
+    sim.wait(timeout=60)
+    rtf = a.sim_seconds / float(wall)
+    complete = int(n_disc) == expect and int(n_journal) == expect and int(gaps) == 0
+    print(f"time_scale 0: {a.sim_seconds:g} s simulated in {float(wall):.2f} s wall = {rtf:.1f} x real time "
+          f"(target >= 50); blocks received {n_disc}+{n_journal} of {expect}+{expect}, gaps {gaps} "
+          f"{'ok' if rtf >= 50 and complete else 'FAIL'}")
+
+    # 2. real time: CPU share of the simulator, with the same subscriber attached
+    sub = subprocess.Popen([sys.executable, "-c", SUBSCRIBER, "/bench", str(10**9)], stdout=subprocess.PIPE, text=True)
+    assert sub.stdout.readline().strip() == "ready"
+    sim = simulator("-p", "case:=2", "-p", "time_scale:=1.0", "-r", "__ns:=/bench")
+    time.sleep(5.0)  # start-up (imports, JIT cache) excluded
+    c0, t0 = cpu_seconds(sim.pid), time.monotonic()
+    time.sleep(a.cpu_seconds)
+    c1, t1 = cpu_seconds(sim.pid), time.monotonic()
+    sim.send_signal(signal.SIGINT)
+    sim.wait(timeout=30)
+    sub.kill()
+    share = (c1 - c0) / (t1 - t0)
+    print(f"time_scale 1: simulator CPU {100 * share:.1f} % of one core over {t1 - t0:.0f} s "
+          f"(target <= 10 %) {'ok' if share <= 0.10 else 'FAIL'}")
+
+
+if __name__ == "__main__":
+    main()
