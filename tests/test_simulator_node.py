@@ -111,7 +111,8 @@ def test_samples_equal_the_offline_command_line(ros_node, cli, tmp_path):
     ns = fresh_ns()
     col = Collector(ros_node, ns)
     with NodeProcess("simulator", "-p", "case:=2", "-p", "bearing:=cavitated", "-p", "dt:=0.0001",
-                     "-p", "time_scale:=0.0", "-p", "duration:=1.0", "-r", f"__ns:={ns}") as proc:
+                     "-p", "time_scale:=0.0", "-p", "duration:=1.0", "-p", "wait_for_subscribers:=1",
+                     "-r", f"__ns:={ns}") as proc:
         assert spin_until(ros_node, lambda: len(col.msgs["disc"]) >= 20 and len(col.msgs["journal"]) >= 20, 60), proc.stderr
         assert proc.wait(30) == 0  # exits by itself after `duration`
     col.close()
@@ -195,12 +196,16 @@ def test_wall_contact_gives_error_diagnostic_no_nan_and_reset_recovers(ros_node)
     ns = fresh_ns()
     col = Collector(ros_node, ns)
     with NodeProcess("simulator", "-p", "case:=2", "-p", "bearing:=cavitated", "-p", "time_scale:=0.0",
-                     "-p", "publish_rate:=100.0", "-r", f"__ns:={ns}") as proc:
+                     "-p", "publish_rate:=100.0", "-p", "wait_for_subscribers:=1", "-r", f"__ns:={ns}") as proc:
         err = lambda: any(s.level == DiagnosticStatus.ERROR for s in col.diag_status())
         assert spin_until(ros_node, err, 60), proc.stderr
+        spin_until(ros_node, lambda: False, 1.0)  # drain what is still in flight
         n_before = len(col.msgs["journal"])
         spin_until(ros_node, lambda: False, 1.0)
         assert len(col.msgs["journal"]) == n_before  # stopped integrating
+        # 0.594 s at 100 blocks/s: the blocks before contact all arrived, the last one partial
+        assert 55 <= n_before <= 60
+        assert len(block_from_msg(col.msgs["journal"][-1])) < 100
         assert proc.proc.poll() is None  # stays up
         st = [s for s in col.diag_status() if s.level == DiagnosticStatus.ERROR][-1]
         vals = {kv.key: kv.value for kv in st.values}

@@ -73,6 +73,8 @@ class SimulatorNode(Node):
             rc.ParamDef("time_scale", 1.0, "simulated s per wall s; 0 = as fast as possible", read_only=False, constraints=">= 0"),
             rc.ParamDef("duration", 0.0, "simulated time to run, s; 0 = until stopped", constraints=">= 0"),
             rc.ParamDef("publish_clock", True, "publish /clock with the simulated time"),
+            rc.ParamDef("wait_for_subscribers", 0, "start integrating only when both probe topics have this many subscribers",
+                        constraints=">= 0"),
             rc.ParamDef("speed_ramp_rate", 0.0, "rate of runtime speed changes, Hz/s; 0 = step", read_only=False, constraints=">= 0"),
         ]
         for name, spec in PARAMETERS.items():
@@ -102,6 +104,9 @@ class SimulatorNode(Node):
             if duration < 0 or not math.isfinite(duration):
                 raise ParameterError("duration", f"{duration:g} s is out of range: must be >= 0")
             probe = self._probe_config({})
+            self._wait_for = self.params.value("wait_for_subscribers")
+            if self._wait_for < 0:
+                raise ParameterError("wait_for_subscribers", f"{self._wait_for} is out of range: must be >= 0")
         except ParameterError as exc:
             raise rc.StartupError(str(exc)) from None
 
@@ -129,6 +134,8 @@ class SimulatorNode(Node):
         self._anchor()
         self._schedule()
         self.create_timer(1.0, self._publish_diagnostics)
+        if self._wait_for:
+            self.get_logger().info(f"waiting for {self._wait_for} subscriber(s) on probes/disc and probes/journal")
         self.get_logger().info(
             f"case {case} {cfg.bearing.value}: dt {cfg.dt:g} s, {sample_rate:g} Hz, {n_block} samples/block, "
             f"time_scale {self._time_scale:g}, speed {cfg.params.speed:g} Hz"
@@ -202,6 +209,12 @@ class SimulatorNode(Node):
     def _tick(self) -> None:
         if self.stream.error is not None or self.done.done():
             return
+        if self._wait_for:
+            if min(p.get_subscription_count() for p in self.pub_planes.values()) < self._wait_for:
+                return
+            self.get_logger().info(f"{self._wait_for} subscriber(s) on the probe topics: starting")
+            self._wait_for = 0
+            self._anchor()
         start = time.monotonic()
         if self._time_scale == 0:
             # As fast as possible.  No application-level pacing: the reliable
