@@ -1,0 +1,126 @@
+"""Spectra of probe signals: Hann-windowed FFTs with interpolated peaks.
+
+Amplitudes are in the unit of the signal (m) and corrected for the window:
+a pure tone ``A cos(2 pi f t)`` reads ``A`` whatever its position between
+bins.  The full spectrum of ``z = x + i y`` separates forward whirl (positive
+frequencies, the direction of rotation, counter-clockwise) from backward
+whirl: a circular forward orbit of radius ``r`` reads ``r`` at ``+f``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def hann(n: int) -> np.ndarray:
+    """Periodic Hann window (exact bin-centred tones, coherent gain 0.5)."""
+    return 0.5 - 0.5 * np.cos(2.0 * math.pi * np.arange(n) / n)
+
+
+def hann_response(delta: np.ndarray | float) -> np.ndarray | float:
+    """Magnitude of the Hann window's spectrum ``delta`` bins off a tone, normalised to 1 at 0."""
+    d = np.asarray(delta, dtype=np.float64)
+    out = np.ones_like(d)
+    nz = np.abs(d) > 1e-12
+    dn = d[nz]
+    out[nz] = np.abs(np.sin(math.pi * dn) / (math.pi * dn) / (1.0 - dn * dn))
+    return out if out.ndim else float(out)
+
+
+@dataclass(frozen=True)
+class Peak:
+    """An interpolated spectral peak: frequency (Hz) and amplitude (signal unit)."""
+
+    frequency: float
+    amplitude: float
+
+
+def interpolate_peak(mag: np.ndarray, k: int, df: float, f0: float = 0.0) -> Peak:
+    """Refine the peak at bin ``k`` of a Hann-windowed, gain-corrected magnitude spectrum.
+
+    Uses the exact two-bin ratio of the Hann kernel (Grandke 1983):
+    ``alpha = |X[k+-1]| / |X[k]|``, ``delta = +-(2 alpha - 1) / (alpha + 1)``;
+    the amplitude is ``|X[k]| / W(delta)``.  Exact for a single tone.
+    """
+    n = len(mag)
+    left = mag[k - 1] if k > 0 else 0.0
+    right = mag[k + 1] if k + 1 < n else 0.0
+    peak = mag[k]
+    if peak <= 0.0:
+        return Peak(f0 + k * df, 0.0)
+    if right >= left:
+        a = right / peak
+        delta = (2.0 * a - 1.0) / (a + 1.0)
+    else:
+        a = left / peak
+        delta = -(2.0 * a - 1.0) / (a + 1.0)
+    delta = max(-0.5, min(0.5, delta))
+    return Peak(f0 + (k + delta) * df, float(peak / hann_response(delta)))
+
+
+@dataclass(frozen=True)
+class FullSpectrum:
+    """Amplitude spectra of one window.
+
+    Attributes
+    ----------
+    frequency : ndarray
+        0 ... Nyquist, Hz.
+    forward, backward : ndarray
+        Full-spectrum amplitude of ``x + i y`` at ``+f`` and ``-f``, m.
+    x, y : ndarray
+        One-sided amplitude spectra of ``x`` and ``y``, m.
+    """
+
+    frequency: np.ndarray
+    forward: np.ndarray
+    backward: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+
+    @property
+    def df(self) -> float:
+        return float(self.frequency[1] - self.frequency[0])
+
+    def normalized_power(self, which: str) -> np.ndarray:
+        """The paper's normalised power spectrum (power / its maximum) of ``x`` or ``y``."""
+        a = getattr(self, which)
+        p = a * a
+        m = p.max() if p.size else 0.0
+        return p / m if m > 0 else p
+
+
+def full_spectrum(x: np.ndarray, y: np.ndarray, sample_rate: float) -> FullSpectrum:
+    """Window-corrected amplitude spectra of ``x``, ``y`` and ``x + i y`` (means removed)."""
+    n = len(x)
+    w = hann(n)
+    gain = w.sum()
+    xd = x - x.mean()
+    yd = y - y.mean()
+    z = np.fft.fft((xd + 1j * yd) * w) / gain
+    nh = n // 2 + 1
+    freq = np.arange(nh) * (sample_rate / n)
+    fwd = np.abs(z[:nh])
+    bwd = np.abs(np.concatenate(([z[0]], z[:-nh:-1]))) if n > 1 else fwd.copy()
+    bwd = bwd[:nh] if bwd.size >= nh else np.pad(bwd, (0, nh - bwd.size))
+    xs = 2.0 * np.abs(np.fft.rfft(xd * w)) / gain
+    ys = 2.0 * np.abs(np.fft.rfft(yd * w)) / gain
+    xs[0] *= 0.5
+    ys[0] *= 0.5
+    return FullSpectrum(freq, fwd, bwd, xs, ys)
+
+
+def synchronous_vector(signal: np.ndarray, phase: np.ndarray, order: int, real: bool = True) -> complex:
+    """Order-``order`` vector of ``signal`` referenced to the keyphasor ``phase`` (rad).
+
+    For a real ``A cos(order * phase - beta)`` it returns ``A exp(-i beta)``;
+    for complex ``r exp(i order phase)`` (with ``real=False``) it returns ``r``.
+    Hann-weighted, so it tracks the shaft even when the speed varies.
+    """
+    n = len(signal)
+    w = hann(n)
+    v = np.sum(w * (signal - signal.mean()) * np.exp(-1j * order * phase)) / w.sum()
+    return complex(2.0 * v if real else v)
