@@ -229,10 +229,12 @@ def test_wall_contact_gives_error_diagnostic_no_nan_and_reset_recovers(ros_node)
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_signal_ends_the_node_with_exit_code_0(ros_node, sig):
+@pytest.mark.parametrize("scale", ["1.0", "0.0"])
+def test_signal_ends_the_node_with_exit_code_0(ros_node, sig, scale):
+    # time_scale 0 keeps the node busy publishing, so the signal lands mid-callback
     ns = fresh_ns()
     col = Collector(ros_node, ns)
-    proc = NodeProcess("simulator", "-p", "case:=1", "-r", f"__ns:={ns}")
+    proc = NodeProcess("simulator", "-p", "case:=1", "-p", f"time_scale:={scale}", "-r", f"__ns:={ns}")
     try:
         assert spin_until(ros_node, lambda: len(col.msgs["disc"]) >= 2, 30), proc.stderr
     finally:

@@ -197,6 +197,11 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> None
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        # A signal shuts the context down between two calls inside a callback
+        # (e.g. in the middle of a publish): that is a normal stop, not a crash.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             close = getattr(node, "close", None)

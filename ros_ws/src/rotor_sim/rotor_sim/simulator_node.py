@@ -256,6 +256,8 @@ class SimulatorNode(Node):
         if self.duration and self.stream.time >= self.duration - 1e-12:
             self._finish()
             return False
+        if not self.context.ok():  # shutting down (SIGINT/SIGTERM)
+            return False
         block = self.stream.next_block()
         if block is None:
             return False

@@ -93,14 +93,22 @@ class FullSpectrum:
         return p / m if m > 0 else p
 
 
-def full_spectrum(x: np.ndarray, y: np.ndarray, sample_rate: float) -> FullSpectrum:
-    """Window-corrected amplitude spectra of ``x``, ``y`` and ``x + i y`` (means removed)."""
+def full_spectrum(x: np.ndarray, y: np.ndarray, sample_rate: float,
+                  zx: np.ndarray | None = None, zy: np.ndarray | None = None) -> FullSpectrum:
+    """Window-corrected amplitude spectra of ``x``, ``y`` and ``zx + i zy`` (means removed).
+
+    ``zx, zy`` (default ``x, y``) are the horizontal and vertical positions
+    whose full spectrum tells forward from backward whirl; ``x, y`` may be
+    the readings of a probe pair mounted at other angles.
+    """
     n = len(x)
     w = hann(n)
     gain = w.sum()
     xd = x - x.mean()
     yd = y - y.mean()
-    z = np.fft.fft((xd + 1j * yd) * w) / gain
+    zx = xd if zx is None else zx - zx.mean()
+    zy = yd if zy is None else zy - zy.mean()
+    z = np.fft.fft((zx + 1j * zy) * w) / gain
     nh = n // 2 + 1
     freq = np.arange(nh) * (sample_rate / n)
     fwd = np.abs(z[:nh])

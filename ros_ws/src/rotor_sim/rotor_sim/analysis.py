@@ -1,0 +1,413 @@
+"""Condition-monitoring analysis of a proximity-probe pair (no ROS).
+
+Per probe plane, on a rolling window: the full spectrum, 1X and 2X vectors
+referenced to the keyphasor, peak-to-peak, mean position (shaft centreline,
+eccentricity ratio when the clearance is known), the largest sub-synchronous
+component, and a whirl state with hysteresis.  :class:`PlaneAnalyzer` takes
+blocks as they come (live, from a bag, from arrays), checks them (sample
+rate, gaps, duplicates, NaN, empty blocks), restarts its window when the
+stream breaks, and yields a :class:`WindowReport` every hop.
+"""
+
+from __future__ import annotations
+
+import enum
+import logging
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Iterator
+
+import numpy as np
+
+from .blocks import ProbeBlock
+from .errors import ParameterError
+from .probe import probes_to_xy
+from .spectrum import FullSpectrum, full_spectrum, interpolate_peak, synchronous_vector
+
+log = logging.getLogger(__name__)
+
+
+class WhirlState(str, enum.Enum):
+    NONE = "none"
+    OIL_WHIRL = "oil_whirl"
+    OIL_WHIP = "oil_whip"
+    RESONANCE = "resonance"
+    SUBSYNCHRONOUS = "subsynchronous"
+
+
+@dataclass(frozen=True)
+class AnalysisConfig:
+    """Analysis settings; defaults documented in the README.
+
+    Parameters
+    ----------
+    window : float
+        Window length, s.
+    update_rate : float
+        Reports per second of signal, Hz.
+    whirl_band : tuple of float
+        Sub-synchronous frequency / running speed counted as oil whirl.
+    dominance : float
+        A sub-synchronous component "dominates" when its amplitude is at least
+        this times the forward 1X amplitude.
+    subsync_ratio : float
+        Any other sub-synchronous component at least this times 1X is reported
+        as ``subsynchronous``.
+    min_amplitude : float
+        Components below this amplitude (m) are ignored (noise floor).
+    natural_tolerance : float
+        Relative distance to the natural frequency that counts as "at" it.
+    hysteresis : int
+        Consecutive reports a new state must persist before it is adopted.
+    natural_frequency : float or None
+        Rotor natural frequency, Hz (needed for ``oil_whip`` and ``resonance``).
+    clearance : float or None
+        Radial clearance, m (for the eccentricity ratio).
+    speed : float or None
+        Running speed, Hz; None = from the keyphasor phase.
+    x_angle, y_angle : float
+        Probe mounting angles (deg from vertical towards +x) used to turn the
+        readings back into horizontal/vertical positions.
+    warn_pk_pk, error_pk_pk : float
+        Overall peak-to-peak limits, m (0 = off).
+    """
+
+    window: float = 1.0
+    update_rate: float = 10.0
+    whirl_band: tuple[float, float] = (0.35, 0.52)
+    dominance: float = 1.0
+    subsync_ratio: float = 0.5
+    min_amplitude: float = 1e-7
+    natural_tolerance: float = 0.1
+    hysteresis: int = 3
+    natural_frequency: float | None = None
+    clearance: float | None = None
+    speed: float | None = None
+    x_angle: float = 45.0
+    y_angle: float = -45.0
+    warn_pk_pk: float = 0.0
+    error_pk_pk: float = 0.0
+
+    def validate(self) -> None:
+        if not (self.window > 0 and math.isfinite(self.window)):
+            raise ParameterError("window", f"{self.window:g} s is out of range: must be > 0")
+        if not (self.update_rate > 0 and math.isfinite(self.update_rate)):
+            raise ParameterError("update_rate", f"{self.update_rate:g} Hz is out of range: must be > 0")
+        lo, hi = self.whirl_band
+        if not (0 < lo < hi < 1):
+            raise ParameterError("whirl_band", f"({lo:g}, {hi:g}) must satisfy 0 < low < high < 1")
+        for name in ("dominance", "subsync_ratio", "min_amplitude", "natural_tolerance", "warn_pk_pk", "error_pk_pk"):
+            v = getattr(self, name)
+            if not (v >= 0 and math.isfinite(v)):
+                raise ParameterError(name, f"{v:g} is out of range: must be >= 0")
+        if self.hysteresis < 1:
+            raise ParameterError("hysteresis", f"{self.hysteresis} is out of range: must be >= 1")
+        for name in ("natural_frequency", "clearance", "speed"):
+            v = getattr(self, name)
+            if v is not None and not (v > 0 and math.isfinite(v)):
+                raise ParameterError(name, f"{v:g} is out of range: must be > 0 (or unset)")
+
+
+@dataclass(frozen=True)
+class Features:
+    """Scalar features of one window (SI; phases in degrees, as people read them).
+
+    Phases are phase lags: the shaft angle after the keyphasor mark at which
+    the component peaks, in [0, 360) deg.  ``*_x``/``*_y`` are the X and Y
+    probes; ``mean_x``/``mean_y`` are the horizontal and vertical centreline
+    position (m); ``eccentricity`` is the centreline's distance from the
+    bearing centre over the clearance, ``eccentricity_max`` the largest
+    instantaneous one in the window (NaN without a clearance).
+    """
+
+    t_end: float
+    speed: float
+    amp_1x_x: float
+    phase_1x_x: float
+    amp_1x_y: float
+    phase_1x_y: float
+    amp_2x_x: float
+    phase_2x_x: float
+    amp_2x_y: float
+    phase_2x_y: float
+    forward_1x: float
+    backward_1x: float
+    pk_pk_x: float
+    pk_pk_y: float
+    mean_x: float
+    mean_y: float
+    eccentricity: float
+    eccentricity_max: float
+    sub_frequency: float
+    sub_amplitude: float
+    sub_ratio: float
+    sub_forward: bool
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass
+class WindowReport:
+    """Features, spectrum and (hysteresis-filtered) state of one window."""
+
+    features: Features
+    spectrum: FullSpectrum
+    candidate: WhirlState
+    state: WhirlState
+    level: int  # 0 OK, 1 WARN, 2 ERROR
+    message: str
+
+
+@dataclass
+class StreamEvent:
+    """Something wrong with the input stream (level 1 WARN, 2 ERROR)."""
+
+    level: int
+    reason: str
+    time: float
+
+
+def _lag_deg(v: complex) -> float:
+    return float(np.degrees(-np.angle(v)) % 360.0)
+
+
+def running_speed(t: np.ndarray, phase: np.ndarray) -> float:
+    """Running speed (Hz) from the keyphasor phase: slope of the unwrapped angle."""
+    if len(t) < 2:
+        return float("nan")
+    u = np.unwrap(phase)
+    slope = np.polyfit(t - t[0], u, 1)[0]
+    return float(slope / (2 * math.pi))
+
+
+def window_features(t: np.ndarray, x: np.ndarray, y: np.ndarray, phase: np.ndarray, sample_rate: float,
+                    cfg: AnalysisConfig) -> tuple[Features, FullSpectrum]:
+    """All features of one window of probe readings ``x, y`` (m) with keyphasor ``phase`` (rad)."""
+    hx, hy = probes_to_xy(x, y, cfg.x_angle, cfg.y_angle)
+    spec = full_spectrum(x, y, sample_rate, hx, hy)
+    speed = cfg.speed if cfg.speed is not None else running_speed(t, phase)
+    v1x, v1y = synchronous_vector(x, phase, 1), synchronous_vector(y, phase, 1)
+    v2x, v2y = synchronous_vector(x, phase, 2), synchronous_vector(y, phase, 2)
+    # forward/backward 1X from the horizontal/vertical orbit
+    z = hx + 1j * hy
+    fwd1 = abs(synchronous_vector(z, phase, 1, real=False))
+    bwd1 = abs(synchronous_vector(z, -phase, 1, real=False))
+    mx, my = float(hx.mean()), float(hy.mean())
+    ecc = math.hypot(mx, my) / cfg.clearance if cfg.clearance else float("nan")
+    ecc_max = float(np.max(np.hypot(hx, hy))) / cfg.clearance if cfg.clearance else float("nan")
+    # Largest sub-synchronous component, forward or backward, from 0.05 X (and
+    # 3 bins) up to 0.95 X, staying 3 bins clear of 1X: the Hann main lobe is
+    # +-2 bins wide, so closer bins hold 1X leakage, not another component.
+    df = spec.df
+    sub = (float("nan"), 0.0, float("nan"), True)
+    if math.isfinite(speed) and speed > 0:
+        lo = max(3, int(math.ceil(0.05 * speed / df)))
+        hi = int(math.floor(min(0.95 * speed, speed - 3 * df) / df))
+        if hi > lo:
+            fseg, bseg = spec.forward[lo:hi + 1], spec.backward[lo:hi + 1]
+            kf, kb = int(np.argmax(fseg)), int(np.argmax(bseg))
+            forward = fseg[kf] >= bseg[kb]
+            mag = spec.forward if forward else spec.backward
+            pk = interpolate_peak(mag, lo + (kf if forward else kb), df)
+            sub = (pk.frequency, pk.amplitude, pk.frequency / speed, bool(forward))
+    feats = Features(
+        t_end=float(t[-1]), speed=float(speed),
+        amp_1x_x=abs(v1x), phase_1x_x=_lag_deg(v1x), amp_1x_y=abs(v1y), phase_1x_y=_lag_deg(v1y),
+        amp_2x_x=abs(v2x), phase_2x_x=_lag_deg(v2x), amp_2x_y=abs(v2y), phase_2x_y=_lag_deg(v2y),
+        forward_1x=fwd1, backward_1x=bwd1,
+        pk_pk_x=float(np.ptp(x)), pk_pk_y=float(np.ptp(y)), mean_x=mx, mean_y=my, eccentricity=ecc, eccentricity_max=ecc_max,
+        sub_frequency=sub[0], sub_amplitude=sub[1], sub_ratio=sub[2], sub_forward=sub[3],
+    )
+    return feats, spec
+
+
+def classify(f: Features, cfg: AnalysisConfig) -> WhirlState:
+    """The whirl state one window suggests (before hysteresis).
+
+    * ``oil_whip``: a forward sub-synchronous component within
+      ``natural_tolerance`` of the natural frequency, dominating 1X, while the
+      running speed is above twice the natural frequency (by the tolerance).
+    * ``oil_whirl``: a forward sub-synchronous component in ``whirl_band`` x
+      running speed, dominating 1X.
+    * ``resonance``: running speed within the tolerance of the natural
+      frequency and 1X above the noise floor.
+    * ``subsynchronous``: any other sub-synchronous component of at least
+      ``subsync_ratio`` x 1X.
+    * ``none`` otherwise.
+    """
+    one_x = max(f.forward_1x, 1e-300)
+    fn = cfg.natural_frequency
+    tol = cfg.natural_tolerance
+    strong = f.sub_amplitude >= cfg.min_amplitude and math.isfinite(f.sub_ratio)
+    dominant = strong and f.sub_amplitude >= cfg.dominance * one_x
+    if dominant and f.sub_forward and fn:
+        if abs(f.sub_frequency - fn) <= tol * fn and f.speed > 2 * fn * (1 + tol):
+            return WhirlState.OIL_WHIP
+    if dominant and f.sub_forward and cfg.whirl_band[0] <= f.sub_ratio <= cfg.whirl_band[1]:
+        return WhirlState.OIL_WHIRL
+    if fn and abs(f.speed - fn) <= tol * fn and f.forward_1x >= cfg.min_amplitude:
+        return WhirlState.RESONANCE
+    if strong and f.sub_amplitude >= cfg.subsync_ratio * one_x:
+        return WhirlState.SUBSYNCHRONOUS
+    return WhirlState.NONE
+
+
+STATE_LEVEL = {
+    WhirlState.NONE: 0,
+    WhirlState.OIL_WHIRL: 1,
+    WhirlState.RESONANCE: 1,
+    WhirlState.SUBSYNCHRONOUS: 1,
+    WhirlState.OIL_WHIP: 2,
+}
+
+
+class StateTracker:
+    """Hysteresis: a new state is adopted after ``n`` consecutive windows agree."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.state = WhirlState.NONE
+        self._candidate = WhirlState.NONE
+        self._count = 0
+
+    def update(self, candidate: WhirlState) -> WhirlState:
+        if candidate == self.state:
+            self._count = 0
+        elif candidate == self._candidate:
+            self._count += 1
+        else:
+            self._candidate, self._count = candidate, 1
+        if self._count >= self.n:
+            self.state, self._count = candidate, 0
+        return self.state
+
+    def reset(self) -> None:
+        self.__init__(self.n)
+
+
+class PlaneAnalyzer:
+    """Rolling analysis of one probe plane.
+
+    Feed it :class:`~rotor_sim.blocks.ProbeBlock` objects with :meth:`push`;
+    it yields :class:`WindowReport` and :class:`StreamEvent` objects.
+    """
+
+    def __init__(self, name: str, cfg: AnalysisConfig) -> None:
+        cfg.validate()
+        self.name = name
+        self.cfg = cfg
+        self.tracker = StateTracker(cfg.hysteresis)
+        self.sample_rate: float | None = None
+        self._clear()
+        self.reports = 0
+
+    def _clear(self) -> None:
+        self._t = np.empty(0)
+        self._x = np.empty(0)
+        self._y = np.empty(0)
+        self._p = np.empty(0)
+        self._since = 0
+        self._next_ns: int | None = None
+
+    @property
+    def window_samples(self) -> int:
+        return max(8, int(round(self.cfg.window * (self.sample_rate or 0))))
+
+    @property
+    def hop_samples(self) -> int:
+        return max(1, int(round((self.sample_rate or 0) / self.cfg.update_rate)))
+
+    def restart(self) -> None:
+        """Drop the window (after a break in the stream); the state is kept."""
+        self._clear()
+
+    def push(self, block: ProbeBlock) -> Iterator[WindowReport | StreamEvent]:
+        """Add a block; yield events about it and any reports it completes."""
+        n = len(block)
+        t_abs = block.stamp_ns * 1e-9
+        if n == 0:
+            yield StreamEvent(1, f"{self.name}: empty block at t = {t_abs:.6g} s ignored", t_abs)
+            return
+        arrays = (block.t, block.x, block.y, block.phase)
+        if not all(np.all(np.isfinite(a)) for a in arrays):
+            self._clear()
+            yield StreamEvent(2, f"{self.name}: non-finite samples in the block at t = {t_abs:.6g} s; "
+                                 "block dropped, window restarted", t_abs)
+            return
+        if n >= 2:
+            dts = np.diff(block.t)
+            dt = float(np.median(dts))
+            if dt <= 0 or np.any(np.abs(dts - dt) > 1e-6 * dt + 1e-12):
+                self._clear()
+                yield StreamEvent(2, f"{self.name}: irregular sample times in the block at t = {t_abs:.6g} s; "
+                                     "block dropped, window restarted", t_abs)
+                return
+            rate = 1.0 / dt
+            if self.sample_rate is None:
+                self.sample_rate = rate
+            elif abs(rate - self.sample_rate) > 1e-6 * self.sample_rate:
+                yield StreamEvent(1, f"{self.name}: sample rate changed from {self.sample_rate:.6g} to "
+                                     f"{rate:.6g} Hz at t = {t_abs:.6g} s; window restarted", t_abs)
+                self.sample_rate = rate
+                self._clear()
+        if self.sample_rate is None:
+            yield StreamEvent(1, f"{self.name}: single-sample block before the sample rate is known; ignored", t_abs)
+            return
+        period_ns = 1e9 / self.sample_rate
+        t_ns = block.stamp_ns + np.round(block.t * 1e9)
+        keep = slice(None)
+        if self._next_ns is not None:
+            gap = block.stamp_ns - self._next_ns
+            if gap > 0.5 * period_ns:
+                yield StreamEvent(1, f"{self.name}: gap of {gap * 1e-9:.6g} s ({gap / period_ns:.0f} samples) "
+                                     f"before t = {t_abs:.6g} s (dropped messages?); window restarted", t_abs)
+                self._clear()
+            elif gap < -0.5 * period_ns:
+                fresh = t_ns >= self._next_ns - 0.5 * period_ns
+                if not np.any(fresh):
+                    yield StreamEvent(1, f"{self.name}: duplicate block at t = {t_abs:.6g} s dropped", t_abs)
+                    return
+                yield StreamEvent(1, f"{self.name}: block at t = {t_abs:.6g} s overlaps the previous one; "
+                                     "repeated samples dropped", t_abs)
+                keep = fresh
+        self._next_ns = int(t_ns[-1] + round(period_ns))
+        times = block.t[keep] + t_abs
+        self._append(times, block.x[keep], block.y[keep], block.phase[keep])
+        yield from self._maybe_report()
+
+    def _append(self, t, x, y, p) -> None:
+        cap = self.window_samples
+        self._t = np.concatenate((self._t, t))[-cap:]
+        self._x = np.concatenate((self._x, x))[-cap:]
+        self._y = np.concatenate((self._y, y))[-cap:]
+        self._p = np.concatenate((self._p, p))[-cap:]
+        self._since += len(t)
+
+    def _maybe_report(self) -> Iterator[WindowReport]:
+        n, hop = self.window_samples, self.hop_samples
+        if len(self._t) < n or self._since < hop:
+            return
+        self._since = 0
+        feats, spec = window_features(self._t, self._x, self._y, self._p, self.sample_rate, self.cfg)
+        cand = classify(feats, self.cfg)
+        state = self.tracker.update(cand)
+        level = STATE_LEVEL[state]
+        msg = state.value
+        pk = max(feats.pk_pk_x, feats.pk_pk_y)
+        if self.cfg.error_pk_pk and pk >= self.cfg.error_pk_pk:
+            level, msg = 2, f"{msg}; peak-to-peak {pk * 1e6:.3g} um >= error limit {self.cfg.error_pk_pk * 1e6:.3g} um"
+        elif self.cfg.warn_pk_pk and pk >= self.cfg.warn_pk_pk:
+            level, msg = max(level, 1), f"{msg}; peak-to-peak {pk * 1e6:.3g} um >= warning limit {self.cfg.warn_pk_pk * 1e6:.3g} um"
+        self.reports += 1
+        yield WindowReport(feats, spec, cand, state, level, msg)
+
+
+def blocks_from_arrays(t: np.ndarray, x: np.ndarray, y: np.ndarray, phase: np.ndarray,
+                       block_samples: int = 1000) -> Iterator[ProbeBlock]:
+    """Cut continuous arrays (s, m, m, rad) into blocks, for offline analysis."""
+    for i in range(0, len(t), block_samples):
+        s = slice(i, i + block_samples)
+        t0 = t[i]
+        ns = int(round(t0 * 1e9))
+        yield ProbeBlock(ns, t[s] - ns * 1e-9, x[s], y[s], phase[s])
