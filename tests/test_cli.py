@@ -109,3 +109,44 @@ def test_ros2_run_shim_runs_the_installed_executable(tmp_path):
     assert out.exists()
     r = subprocess.run([ros2, "run", "rotor_sim", "no_such_exe"], capture_output=True, text=True, timeout=60)
     assert r.returncode != 0
+
+
+def test_analyze_simulation_output_reports_whirl(cli, tmp_path):
+    out = tmp_path / "c2.npz"
+    assert cli("simulate", "--case", "2", "--duration", "12", "--out", str(out)).returncode == 0
+    r = cli("analyze", str(out))
+    assert r.returncode == 0, r.stderr
+    rep = json.loads(r.stdout)
+    assert rep["planes"]["journal"]["final_state"] == "oil_whirl"
+    w = rep["planes"]["journal"]["windows"][-1]
+    assert w["sub_ratio"] == pytest.approx(0.5, abs=0.02)
+    assert rep["config"]["natural_frequency"] == pytest.approx(259.9, abs=0.05)  # from the file's m, k
+    assert "NaN" not in r.stdout
+
+
+def test_analyze_accepts_a_users_own_signal(cli, tmp_path):
+    fs, f = 4000.0, 30.0
+    t = np.arange(int(5 * fs)) / fs
+    phase = np.mod(2 * np.pi * f * t, 2 * np.pi)
+    x = 3e-6 * np.cos(2 * np.pi * f * t - 1.0)
+    y = 3e-6 * np.sin(2 * np.pi * f * t - 1.0)
+    p = tmp_path / "mine.npz"
+    np.savez(p, t=t, x=x, y=y, phase=phase, speed=np.array(f))
+    r = cli("analyze", str(p), "--summary")
+    assert r.returncode == 0, r.stderr
+    rep = json.loads(r.stdout)
+    assert rep["planes"]["signal"]["final_state"] == "none"
+    r = cli("analyze", str(p))
+    w = json.loads(r.stdout)["planes"]["signal"]["windows"][-1]
+    assert w["forward_1x"] == pytest.approx(3e-6, rel=1e-3)
+    assert w["phase_1x_x"] == pytest.approx(np.degrees(1.0), abs=0.1)  # x = A cos(theta - 1 rad)
+
+
+@pytest.mark.parametrize("content", [b"not a zip", None])
+def test_analyze_bad_file_is_one_line(cli, tmp_path, content):
+    p = tmp_path / "bad.npz"
+    if content is not None:
+        p.write_bytes(content)
+    r = cli("analyze", str(p))
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1

@@ -27,6 +27,7 @@ setup(
         "console_scripts": [
             "rotor_sim = rotor_sim.cli:console_main",
             "simulator = rotor_sim.simulator_node:main",
+            "analyzer = rotor_sim.analyzer_node:main",
         ],
     },
 )

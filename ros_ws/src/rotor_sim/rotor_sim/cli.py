@@ -66,7 +66,44 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--params", metavar="FILE.yaml", help="YAML file of parameter overrides")
     sim.add_argument("--out", required=True, metavar="FILE.npz|FILE.csv", help="output file")
     sim.set_defaults(func=cmd_simulate)
+
+    an = sub.add_parser("analyze", help="spectra, 1X/2X vectors and whirl state of a recorded signal (JSON report)")
+    an.add_argument("file", help=".npz from simulate, .npz with t, x, y, phase and speed, or a bag")
+    an.add_argument("--window", type=_positive_float("--window"), default=1.0, help="window length, s (default 1)")
+    an.add_argument("--update-rate", type=_positive_float("--update-rate"), default=1.0,
+                    help="reports per second of signal, Hz (default 1)")
+    an.add_argument("--start", type=float, default=0.0, help="report windows ending after this time, s")
+    an.add_argument("--natural-frequency", type=_positive_float("--natural-frequency"),
+                    help="rotor natural frequency, Hz (default: from the file's parameters)")
+    an.add_argument("--clearance", type=_positive_float("--clearance"), help="radial clearance, m (default: from the file)")
+    an.add_argument("--speed", type=_positive_float("--speed"), help="running speed, Hz (default: from the keyphasor phase)")
+    an.add_argument("--summary", action="store_true", help="leave the per-window features out")
+    an.add_argument("--out", help="write the JSON report here instead of stdout")
+    an.set_defaults(func=cmd_analyze)
     return parser
+
+
+def cmd_analyze(args: argparse.Namespace) -> int:
+    import json
+
+    from .analysis import AnalysisConfig
+    from .report import analyze, load_signals
+
+    cfg = AnalysisConfig(window=args.window, update_rate=args.update_rate,
+                         natural_frequency=args.natural_frequency, clearance=args.clearance, speed=args.speed)
+    cfg.validate()
+    report = analyze(load_signals(args.file), cfg, start=args.start)
+    if args.summary:
+        for plane in report["planes"].values():
+            plane.pop("windows")
+    text = json.dumps(report, indent=1, allow_nan=False)
+    if args.out:
+        from pathlib import Path
+
+        Path(args.out).write_text(text + "\n")
+    else:
+        print(text)
+    return 0
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:

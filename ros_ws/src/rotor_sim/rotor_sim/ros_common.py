@@ -130,23 +130,26 @@ def time_ns(stamp: Time) -> int:
     return blocks.stamp_to_ns(stamp.sec, stamp.nanosec)
 
 
-_FIELDS = [PointField(name=n, offset=i * 8, datatype=PointField.FLOAT64, count=1) for i, n in enumerate(blocks.FIELD_NAMES)]
+def float64_cloud(stamp_ns: int, frame_id: str, names: tuple[str, ...], data: bytes, width: int) -> PointCloud2:
+    """An unorganised PointCloud2 whose points are ``len(names)`` little-endian float64 fields."""
+    msg = PointCloud2()
+    msg.header.stamp = time_msg(stamp_ns)
+    msg.header.frame_id = frame_id
+    msg.height = 1
+    msg.width = width
+    msg.fields = [PointField(name=n, offset=i * 8, datatype=PointField.FLOAT64, count=1) for i, n in enumerate(names)]
+    msg.is_bigendian = False
+    msg.point_step = 8 * len(names)
+    msg.row_step = msg.point_step * width
+    msg.data = data
+    msg.is_dense = True
+    return msg
 
 
 def block_msg(block: blocks.ProbeBlock, frame_id: str) -> PointCloud2:
     """A probe block as ``sensor_msgs/PointCloud2`` (layout in :mod:`rotor_sim.blocks`)."""
-    msg = PointCloud2()
-    msg.header.stamp = time_msg(block.stamp_ns)
-    msg.header.frame_id = frame_id
-    msg.height = 1
-    msg.width = len(block)
-    msg.fields = _FIELDS
-    msg.is_bigendian = False
-    msg.point_step = blocks.POINT_STEP
-    msg.row_step = blocks.POINT_STEP * len(block)
-    msg.data = blocks.pack(block.t, block.x, block.y, block.phase)
-    msg.is_dense = True
-    return msg
+    return float64_cloud(block.stamp_ns, frame_id, blocks.FIELD_NAMES,
+                         blocks.pack(block.t, block.x, block.y, block.phase), len(block))
 
 
 def block_from_msg(msg: PointCloud2) -> blocks.ProbeBlock:

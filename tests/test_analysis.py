@@ -1,0 +1,178 @@
+"""Analysis core against signals with known answers, and against the model."""
+
+import math
+
+import numpy as np
+import pytest
+
+from rotor_sim.analysis import (AnalysisConfig, PlaneAnalyzer, StreamEvent, WhirlState, WindowReport,
+                                blocks_from_arrays, window_features)
+from rotor_sim.blocks import ProbeBlock
+from rotor_sim.cases import resolve_run
+from rotor_sim.probe import ProbeConfig, ProbePair
+from rotor_sim.simulation import run
+from rotor_sim.spectrum import full_spectrum, interpolate_peak
+
+FS = 2000.0
+
+
+def tvec(seconds=1.0, fs=FS):
+    return np.arange(int(round(seconds * fs))) / fs
+
+
+@pytest.mark.parametrize("f,amp", [(37.3, 2e-5), (100.0, 1e-6), (51.77, 3.3e-4)])
+def test_pure_tone_frequency_and_amplitude(f, amp):
+    t = tvec()
+    x = amp * np.cos(2 * math.pi * f * t + 0.7)
+    spec = full_spectrum(x, np.zeros_like(x), FS)
+    k = int(np.argmax(spec.x))
+    pk = interpolate_peak(spec.x, k, spec.df)
+    assert abs(pk.frequency - f) < 0.05 * spec.df  # far better than one 1 Hz bin
+    assert pk.amplitude == pytest.approx(amp, rel=0.01)  # window-corrected, within 1 %
+
+
+def test_forward_and_backward_circular_whirl():
+    t = tvec()
+    r, f = 5e-6, 23.4
+    fwd = full_spectrum(r * np.cos(2 * math.pi * f * t), r * np.sin(2 * math.pi * f * t), FS)
+    bwd = full_spectrum(r * np.cos(2 * math.pi * f * t), -r * np.sin(2 * math.pi * f * t), FS)
+    kf = int(np.argmax(fwd.forward))
+    assert interpolate_peak(fwd.forward, kf, fwd.df).amplitude == pytest.approx(r, rel=0.01)
+    away = fwd.frequency > 3.0  # the first bins hold the Hann-weighted mean, not whirl
+    assert fwd.backward[away].max() < 1e-3 * r
+    kb = int(np.argmax(bwd.backward))
+    assert interpolate_peak(bwd.backward, kb, bwd.df).frequency == pytest.approx(f, abs=0.05)
+    assert bwd.forward[away].max() < 1e-3 * r
+
+
+def probe_signals(hx, hy, theta, cfg=ProbeConfig()):
+    return ProbePair(cfg).read(hx, hy, theta)
+
+
+def analyze(t, hx, hy, theta, cfg, probe=ProbeConfig()):
+    px, py = probe_signals(hx, hy, theta, probe)
+    an = PlaneAnalyzer("p", cfg)
+    out = [r for b in blocks_from_arrays(t, px, py, np.mod(theta, 2 * math.pi), 200) for r in an.push(b)]
+    return [r for r in out if isinstance(r, WindowReport)], [e for e in out if isinstance(e, StreamEvent)]
+
+
+def test_1x_vector_amplitude_and_phase_against_the_keyphasor():
+    # Unbalance response: a forward circle of 8 um whose horizontal component
+    # peaks 60 deg of shaft rotation after the keyphasor mark.
+    t = tvec(3.0)
+    f = 50.0
+    theta = 2 * math.pi * f * t
+    r, lag = 8e-6, math.radians(60.0)
+    hx, hy = r * np.cos(theta - lag), r * np.sin(theta - lag)
+    reps, events = analyze(t, hx, hy, theta, AnalysisConfig(update_rate=1.0))
+    assert not events
+    f1 = reps[-1].features
+    assert f1.speed == pytest.approx(50.0, rel=1e-9)
+    assert f1.forward_1x == pytest.approx(r, rel=1e-3) and f1.backward_1x < 1e-3 * r
+    # X probe axis (sin45, cos45): reading r cos(theta - lag - 45 deg): amplitude r, lag 105 deg
+    assert f1.amp_1x_x == pytest.approx(r, rel=1e-3)
+    assert f1.phase_1x_x == pytest.approx(105.0, abs=0.1)
+    # Y probe axis (-sin45, cos45) = 135 deg from +x: lag 60 + 135 = 195 deg
+    assert f1.phase_1x_y == pytest.approx(195.0, abs=0.1)
+    assert f1.amp_2x_x < 1e-3 * r
+    # sampled peaks fall up to half a sample off the true peak: 1 - cos(pi 50/2000) = 3e-3
+    assert f1.pk_pk_x == pytest.approx(2 * r, rel=4e-3)
+    assert reps[-1].state == WhirlState.NONE
+
+
+def test_1x_plus_forward_045x_is_oil_whirl_and_sub_component_is_measured():
+    t = tvec(6.0)
+    f = 60.0
+    theta = 2 * math.pi * f * t
+    a1, aw, fw = 2e-6, 6e-6, 0.45 * f
+    hx = a1 * np.cos(theta) + aw * np.cos(2 * math.pi * fw * t)
+    hy = a1 * np.sin(theta) + aw * np.sin(2 * math.pi * fw * t)
+    reps, _ = analyze(t, hx, hy, theta, AnalysisConfig())
+    last = reps[-1]
+    assert last.features.sub_frequency == pytest.approx(fw, abs=0.05)
+    assert last.features.sub_ratio == pytest.approx(0.45, abs=1e-3)
+    assert last.features.sub_amplitude == pytest.approx(aw, rel=0.01)
+    assert last.features.sub_forward
+    assert last.state == WhirlState.OIL_WHIRL
+    # hysteresis: the first windows report the candidate before the state follows
+    assert reps[0].candidate == WhirlState.OIL_WHIRL and reps[0].state == WhirlState.NONE
+    states = [r.state for r in reps]
+    assert states.count(WhirlState.OIL_WHIRL) == len(states) - 2  # adopted at the 3rd agreeing window
+
+
+def test_backward_subsynchronous_is_not_whirl():
+    t = tvec(4.0)
+    theta = 2 * math.pi * 60.0 * t
+    hx = 1e-6 * np.cos(theta) + 6e-6 * np.cos(2 * math.pi * 27.0 * t)
+    hy = 1e-6 * np.sin(theta) - 6e-6 * np.sin(2 * math.pi * 27.0 * t)
+    reps, _ = analyze(t, hx, hy, theta, AnalysisConfig())
+    assert not reps[-1].features.sub_forward
+    assert reps[-1].state == WhirlState.SUBSYNCHRONOUS
+
+
+def test_noise_only_is_none():
+    rng = np.random.default_rng(3)
+    t = tvec(4.0)
+    theta = 2 * math.pi * 40.0 * t
+    hx, hy = rng.normal(0, 2e-8, t.size), rng.normal(0, 2e-8, t.size)
+    reps, _ = analyze(t, hx, hy, theta, AnalysisConfig())
+    assert all(r.state == WhirlState.NONE for r in reps)
+
+
+def test_whip_locked_at_natural_frequency_above_twice_it():
+    t = tvec(4.0)
+    fn, frun = 40.0, 100.0
+    theta = 2 * math.pi * frun * t
+    hx = 1e-6 * np.cos(theta) + 2e-5 * np.cos(2 * math.pi * fn * t)
+    hy = 1e-6 * np.sin(theta) + 2e-5 * np.sin(2 * math.pi * fn * t)
+    reps, _ = analyze(t, hx, hy, theta, AnalysisConfig(natural_frequency=fn))
+    assert reps[-1].state == WhirlState.OIL_WHIP and reps[-1].level == 2
+
+
+def test_stream_faults_are_reported_and_the_window_restarts():
+    an = PlaneAnalyzer("journal", AnalysisConfig(window=0.1, update_rate=10.0))
+    n = 100
+    def blk(k, rate=1000.0, size=n):
+        t = np.arange(size) / rate
+        return ProbeBlock(int(round(k * n / 1000.0 * 1e9)), t, np.sin(t), np.cos(t), np.zeros(size))
+    ev = lambda b: [e for e in an.push(b) if isinstance(e, StreamEvent)]
+    assert ev(blk(0)) == [] and ev(blk(1)) == []
+    gap = ev(blk(3))  # block 2 dropped
+    assert len(gap) == 1 and "gap" in gap[0].reason and gap[0].level == 1
+    dup = ev(blk(3))
+    assert "duplicate" in dup[0].reason
+    bad = blk(4)
+    bad.x[5] = np.nan
+    nan = ev(bad)
+    assert nan[0].level == 2 and "non-finite" in nan[0].reason
+    rate = ev(blk(5, rate=2000.0))
+    assert "sample rate changed" in rate[0].reason
+    empty = ev(ProbeBlock(0, np.empty(0), np.empty(0), np.empty(0), np.empty(0)))
+    assert "empty" in empty[0].reason
+
+
+def simulate_plane(case, bearing, seconds, plane):
+    cfg = resolve_run(case, bearing, {})
+    stride = max(1, round(1 / (cfg.dt * 2000)))
+    s = run(cfg.params, cfg.bearing, cfg.dt, seconds, stride=stride)
+    assert s.error is None
+    i, j = (4, 5) if plane == "journal" else (0, 2)
+    acfg = AnalysisConfig(natural_frequency=cfg.params.natural_frequency, clearance=cfg.params.clearance)
+    return analyze(s.t, s.state[:, i], s.state[:, j], s.theta, acfg)
+
+
+def test_simulation_2_uncavitated_journal_is_oil_whirl_at_half_speed():
+    # Sec. 3.2 / issue: the short-bearing journal whirls at 0.5 X (100 Hz shaft).
+    reps, events = simulate_plane(2, "uncavitated", 15.0, "journal")
+    assert not events
+    last = reps[-1]
+    assert last.state == WhirlState.OIL_WHIRL
+    assert last.features.sub_ratio == pytest.approx(0.5, abs=0.02)
+    assert last.features.speed == pytest.approx(100.0, rel=1e-9)
+
+
+def test_unbalance_only_steady_state_reports_none():
+    # Simulation 4, cavitated bearing: after the start-up transient the orbit is 1X only.
+    reps, _ = simulate_plane(4, "cavitated", 30.0, "disc")
+    assert reps[-1].state == WhirlState.NONE
+    assert reps[-1].features.sub_amplitude < 0.1 * reps[-1].features.forward_1x
