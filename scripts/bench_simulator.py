@@ -15,12 +15,12 @@ Run inside the environment (source scripts/env.sh):
 from __future__ import annotations
 
 import argparse
-import os
-import shutil
 import signal
 import subprocess
 import sys
 import time
+
+from benchlib import bench_env, cpu_seconds, ros2_run
 
 SUBSCRIBER = r"""
 import sys, time, rclpy
@@ -59,15 +59,8 @@ print(len(seen['disc']), len(seen['journal']), gaps, last - first[0], flush=True
 """
 
 
-def cpu_seconds(pid: int) -> float:
-    with open(f"/proc/{pid}/stat") as fh:
-        fields = fh.read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
 def simulator(*args: str) -> subprocess.Popen:
-    return subprocess.Popen([shutil.which("ros2"), "run", "rotor_sim", "simulator", "--ros-args", *args],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    return ros2_run("simulator", *args)
 
 
 def main() -> None:
@@ -75,8 +68,7 @@ def main() -> None:
     ap.add_argument("--sim-seconds", type=float, default=60.0)
     ap.add_argument("--cpu-seconds", type=float, default=20.0)
     a = ap.parse_args()
-    os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 1))
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    bench_env()
 
     # 1. as fast as possible, every block received
     expect = int(round(a.sim_seconds * 20))

@@ -176,23 +176,25 @@ def running_speed(t: np.ndarray, phase: np.ndarray) -> float:
     """Running speed (Hz) from the keyphasor phase: slope of the unwrapped angle."""
     if len(t) < 2:
         return float("nan")
-    u = np.unwrap(phase)
-    slope = np.polyfit(t - t[0], u, 1)[0]
-    return float(slope / (2 * math.pi))
+    # total unwrapped angle over the window: the mean speed (exact at constant speed)
+    turned = np.sum(np.mod(np.diff(phase) + math.pi, 2 * math.pi) - math.pi) if len(t) > 1 else 0.0
+    return float(turned / (t[-1] - t[0]) / (2 * math.pi))
 
 
 def window_features(t: np.ndarray, x: np.ndarray, y: np.ndarray, phase: np.ndarray, sample_rate: float,
                     cfg: AnalysisConfig) -> tuple[Features, FullSpectrum]:
     """All features of one window of probe readings ``x, y`` (m) with keyphasor ``phase`` (rad)."""
     hx, hy = probes_to_xy(x, y, cfg.x_angle, cfg.y_angle)
-    spec = full_spectrum(x, y, sample_rate, hx, hy)
+    spec = full_spectrum(hx, hy, sample_rate)
     speed = cfg.speed if cfg.speed is not None else running_speed(t, phase)
-    v1x, v1y = synchronous_vector(x, phase, 1), synchronous_vector(y, phase, 1)
-    v2x, v2y = synchronous_vector(x, phase, 2), synchronous_vector(y, phase, 2)
+    c1 = np.exp(-1j * phase)
+    c2 = c1 * c1
+    v1x, v1y = synchronous_vector(x, phase, 1, carrier=c1), synchronous_vector(y, phase, 1, carrier=c1)
+    v2x, v2y = synchronous_vector(x, phase, 2, carrier=c2), synchronous_vector(y, phase, 2, carrier=c2)
     # forward/backward 1X from the horizontal/vertical orbit
     z = hx + 1j * hy
-    fwd1 = abs(synchronous_vector(z, phase, 1, real=False))
-    bwd1 = abs(synchronous_vector(z, -phase, 1, real=False))
+    fwd1 = abs(synchronous_vector(z, phase, 1, real=False, carrier=c1))
+    bwd1 = abs(synchronous_vector(z, -phase, 1, real=False, carrier=np.conj(c1)))
     mx, my = float(hx.mean()), float(hy.mean())
     ecc = math.hypot(mx, my) / cfg.clearance if cfg.clearance else float("nan")
     ecc_max = float(np.max(np.hypot(hx, hy))) / cfg.clearance if cfg.clearance else float("nan")

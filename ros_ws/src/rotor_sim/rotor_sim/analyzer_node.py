@@ -95,9 +95,9 @@ class AnalyzerNode(Node):
         for p in planes:
             st = _PlaneState(PlaneAnalyzer(p, cfg))
             st.sub = self.create_subscription(PointCloud2, f"probes/{p}", lambda m, p=p: self._on_block(p, m), qos)
-            st.pub_spec = self.create_publisher(PointCloud2, f"analysis/{p}/spectrum", rc.STATE_QOS)
-            st.pub_state = self.create_publisher(String, f"analysis/{p}/state", rc.STATE_QOS)
-            st.pub_scalar = {n: self.create_publisher(Float64, f"analysis/{p}/{n}", rc.STATE_QOS) for n in SCALARS}
+            st.pub_spec = rc.quiet_publisher(self, PointCloud2, f"analysis/{p}/spectrum", rc.STATE_QOS)
+            st.pub_state = rc.quiet_publisher(self, String, f"analysis/{p}/state", rc.STATE_QOS)
+            st.pub_scalar = {n: rc.quiet_publisher(self, Float64, f"analysis/{p}/{n}", rc.STATE_QOS) for n in SCALARS}
             self.planes[p] = st
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", rc.STATE_QOS)
         self.create_timer(1.0, self._check_stale)
@@ -142,10 +142,11 @@ class AnalyzerNode(Node):
             if math.isfinite(value):  # never publish NaN (e.g. eccentricity without a clearance)
                 pub.publish(Float64(data=float(value)))
         st.pub_state.publish(String(data=rep.state.value))
-        if rep.state != st.logged_state:
-            st.logged_state = rep.state
+        if (rep.state, rep.level) != st.logged_state:
+            # /diagnostics at once on a change, otherwise at 1 Hz (as diagnostic_updater does)
+            st.logged_state = (rep.state, rep.level)
             self.get_logger().info(f"{plane}: whirl state {rep.state.value} at t = {f.t_end:.6g} s")
-        self._publish_status(plane)
+            self._publish_status(plane)
 
     def _check_stale(self) -> None:
         now = time.monotonic()

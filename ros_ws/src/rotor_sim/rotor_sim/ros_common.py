@@ -41,6 +41,18 @@ STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=R
 CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
+def quiet_publisher(node: Node, msg_type, topic: str, qos: QoSProfile):
+    """A publisher without QoS-event handlers.
+
+    rclpy gives every publisher a default incompatible-QoS handler, and each
+    one is a waitable the executor walks on every wake-up; with dozens of
+    feature topics that costs more CPU than the analysis itself.
+    """
+    from rclpy.event_handler import PublisherEventCallbacks
+
+    return node.create_publisher(msg_type, topic, qos, event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+
+
 class StartupError(RotorSimError):
     """The node cannot start (bad parameter); printed as one line, exit code 2."""
 

@@ -11,13 +11,21 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 
+@lru_cache(maxsize=16)
+def _hann(n: int) -> np.ndarray:
+    w = 0.5 - 0.5 * np.cos(2.0 * math.pi * np.arange(n) / n)
+    w.setflags(write=False)
+    return w
+
+
 def hann(n: int) -> np.ndarray:
-    """Periodic Hann window (exact bin-centred tones, coherent gain 0.5)."""
-    return 0.5 - 0.5 * np.cos(2.0 * math.pi * np.arange(n) / n)
+    """Periodic Hann window (exact bin-centred tones, coherent gain 0.5); cached, read-only."""
+    return _hann(int(n))
 
 
 def hann_response(delta: np.ndarray | float) -> np.ndarray | float:
@@ -93,42 +101,42 @@ class FullSpectrum:
         return p / m if m > 0 else p
 
 
-def full_spectrum(x: np.ndarray, y: np.ndarray, sample_rate: float,
-                  zx: np.ndarray | None = None, zy: np.ndarray | None = None) -> FullSpectrum:
-    """Window-corrected amplitude spectra of ``x``, ``y`` and ``zx + i zy`` (means removed).
+def full_spectrum(x: np.ndarray, y: np.ndarray, sample_rate: float) -> FullSpectrum:
+    """Window-corrected amplitude spectra of ``x``, ``y`` and ``x + i y`` (means removed).
 
-    ``zx, zy`` (default ``x, y``) are the horizontal and vertical positions
-    whose full spectrum tells forward from backward whirl; ``x, y`` may be
-    the readings of a probe pair mounted at other angles.
+    One complex FFT gives all three: with ``Z`` the transform of ``x + i y``,
+    ``X[k] = (Z[k] + conj(Z[-k])) / 2`` and ``Y[k] = (Z[k] - conj(Z[-k])) / 2i``.
+    ``x, y`` should be the horizontal and vertical positions, so that
+    positive frequencies are forward whirl.
     """
     n = len(x)
     w = hann(n)
     gain = w.sum()
-    xd = x - x.mean()
-    yd = y - y.mean()
-    zx = xd if zx is None else zx - zx.mean()
-    zy = yd if zy is None else zy - zy.mean()
-    z = np.fft.fft((zx + 1j * zy) * w) / gain
+    z = np.fft.fft(((x - x.mean()) + 1j * (y - y.mean())) * w) / gain
     nh = n // 2 + 1
     freq = np.arange(nh) * (sample_rate / n)
-    fwd = np.abs(z[:nh])
-    bwd = np.abs(np.concatenate(([z[0]], z[:-nh:-1]))) if n > 1 else fwd.copy()
-    bwd = bwd[:nh] if bwd.size >= nh else np.pad(bwd, (0, nh - bwd.size))
-    xs = 2.0 * np.abs(np.fft.rfft(xd * w)) / gain
-    ys = 2.0 * np.abs(np.fft.rfft(yd * w)) / gain
+    zp = z[:nh]
+    zm = np.conj(z[(-np.arange(nh)) % n])  # conj(Z[-k])
+    fwd = np.abs(zp)
+    bwd = np.abs(zm)
+    xs = np.abs(zp + zm)  # 2 |X[k]| / gain: one-sided amplitude
+    ys = np.abs(zp - zm)
     xs[0] *= 0.5
     ys[0] *= 0.5
     return FullSpectrum(freq, fwd, bwd, xs, ys)
 
 
-def synchronous_vector(signal: np.ndarray, phase: np.ndarray, order: int, real: bool = True) -> complex:
+def synchronous_vector(signal: np.ndarray, phase: np.ndarray, order: int, real: bool = True,
+                       carrier: np.ndarray | None = None) -> complex:
     """Order-``order`` vector of ``signal`` referenced to the keyphasor ``phase`` (rad).
 
     For a real ``A cos(order * phase - beta)`` it returns ``A exp(-i beta)``;
     for complex ``r exp(i order phase)`` (with ``real=False``) it returns ``r``.
     Hann-weighted, so it tracks the shaft even when the speed varies.
+    ``carrier`` may pass a precomputed ``exp(-i order phase)``.
     """
     n = len(signal)
     w = hann(n)
-    v = np.sum(w * (signal - signal.mean()) * np.exp(-1j * order * phase)) / w.sum()
+    c = np.exp(-1j * order * phase) if carrier is None else carrier
+    v = np.dot(w * (signal - signal.mean()), c) / w.sum()
     return complex(2.0 * v if real else v)
