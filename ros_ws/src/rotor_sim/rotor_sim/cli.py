@@ -80,7 +80,38 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument("--summary", action="store_true", help="leave the per-window features out")
     an.add_argument("--out", help="write the JSON report here instead of stdout")
     an.set_defaults(func=cmd_analyze)
+
+    bg = sub.add_parser("bag", help="inspect or repair a rosbag2 MCAP bag")
+    bsub = bg.add_subparsers(dest="bag_command", required=True, parser_class=_Parser)
+    bi = bsub.add_parser("info", help="topics, counts, duration and probe-stream gaps (JSON)")
+    bi.add_argument("bag", help="bag directory or .mcap file")
+    bi.set_defaults(func=cmd_bag_info)
+    br = bsub.add_parser("repair", help="copy every readable message of a bag cut mid-write into a new, complete bag")
+    br.add_argument("bag", help="bag directory or .mcap file")
+    br.add_argument("--out", help="new bag directory (default: BAG-repaired); never overwritten")
+    br.set_defaults(func=cmd_bag_repair)
     return parser
+
+
+def cmd_bag_info(args: argparse.Namespace) -> int:
+    import json
+
+    from . import bag
+
+    print(json.dumps(bag.info(args.bag), indent=1, allow_nan=False, default=str))
+    return 0
+
+
+def cmd_bag_repair(args: argparse.Namespace) -> int:
+    import json
+    from pathlib import Path
+
+    from . import bag
+
+    src = Path(args.bag)
+    out = Path(args.out) if args.out else src.with_name(src.stem + "-repaired")
+    print(json.dumps(bag.repair(src, out), indent=1))
+    return 0
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
