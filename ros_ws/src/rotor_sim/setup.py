@@ -28,6 +28,9 @@ setup(
             "rotor_sim = rotor_sim.cli:console_main",
             "simulator = rotor_sim.simulator_node:main",
             "analyzer = rotor_sim.analyzer_node:main",
+            "recorder = rotor_sim.recorder_node:main",
+            "player = rotor_sim.player_node:main",
+            "rig = rotor_sim.rig:main",
         ],
     },
 )

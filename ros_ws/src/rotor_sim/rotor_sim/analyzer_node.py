@@ -110,6 +110,7 @@ class AnalyzerNode(Node):
     def _on_block(self, plane: str, msg: PointCloud2) -> None:
         st = self.planes[plane]
         st.last_rx = time.monotonic()
+        st.received = True
         try:
             block = rc.block_from_msg(msg)
         except BlockFormatError as exc:
@@ -152,7 +153,7 @@ class AnalyzerNode(Node):
         now = time.monotonic()
         for plane, st in self.planes.items():
             if now - st.last_rx > self.stale_timeout:
-                if not st.stale:
+                if not st.stale and st.received:
                     st.analyzer.restart()
                     self.get_logger().warning(f"{plane}: no data on probes/{plane} for {self.stale_timeout:g} s")
                 st.stale = True
@@ -170,7 +171,8 @@ class AnalyzerNode(Node):
             values["candidate"] = st.report.candidate.value
         if st.stale:
             level = DiagnosticStatus.STALE
-            message = f"no data on probes/{plane} for more than {self.stale_timeout:g} s"
+            message = (f"no data on probes/{plane} for more than {self.stale_timeout:g} s" if st.received
+                       else f"waiting for data on probes/{plane}")
         elif st.event is not None and now < st.event_until:
             level = _LEVELS[max(st.event.level, st.report.level if st.report else 0)]
             message = st.event.reason
@@ -198,6 +200,7 @@ class _PlaneState:
     event_until: float = 0.0
     last_rx: float = dataclasses.field(default_factory=time.monotonic)
     stale: bool = False
+    received: bool = False
     logged_state: object = None
 
 

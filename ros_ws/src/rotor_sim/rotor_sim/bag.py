@@ -376,6 +376,33 @@ def iter_messages(path: str | os.PathLike[str], topics: Sequence[str] | None = N
         yield from _iter_file(f, wanted)
 
 
+def topics_of(path: str | os.PathLike[str]) -> dict[str, TopicInfo]:
+    """``{topic: TopicInfo}`` of a bag, from the files' summaries (or a scan when a file has none)."""
+    out: dict[str, TopicInfo] = {}
+    for f in bag_files(path):
+        with open(f, "rb") as fh:
+            summary = None
+            try:
+                summary = make_reader(fh).get_summary()
+            except (McapError, EOFError, ValueError):
+                pass
+            if summary is not None:
+                chans, schemas = summary.channels.values(), summary.schemas
+            else:
+                fh.seek(0)
+                chans, schemas = [], {}
+                for rec in _stream_records(fh):
+                    if isinstance(rec, Schema):
+                        schemas[rec.id] = rec
+                    elif isinstance(rec, Channel):
+                        chans.append(rec)
+            for ch in chans:
+                sc = schemas.get(ch.schema_id)
+                out.setdefault(ch.topic, TopicInfo(ch.topic, sc.name if sc else "",
+                                                   tuple(parse_qos(ch.metadata.get("offered_qos_profiles", "")))))
+    return out
+
+
 def schemas_of(path: str | os.PathLike[str]) -> dict[str, str]:
     """``{type name: ros2msg text}`` of a bag."""
     out: dict[str, str] = {}

@@ -41,6 +41,47 @@ STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=R
 CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
+def qos_to_dict(q) -> dict:
+    """An rclpy QoSProfile in rosbag2's v9 ``offered_qos_profiles`` form."""
+    from .bag import qos_dict
+
+    d = qos_dict(reliability=q.reliability.name.lower(), durability=q.durability.name.lower(),
+                 history=q.history.name.lower(), depth=q.depth)
+    for key in ("deadline", "lifespan", "liveliness_lease_duration"):
+        ns = getattr(q, key).nanoseconds
+        if 0 < ns < 2147483647 * 10**9:
+            d[key] = {"sec": ns // 10**9, "nsec": ns % 10**9}
+    d["liveliness"] = q.liveliness.name.lower()
+    return d
+
+
+def qos_from_dict(d: dict) -> QoSProfile:
+    """The QoSProfile a recorded ``offered_qos_profiles`` entry describes (defaults for what is missing)."""
+    from rclpy.qos import LivelinessPolicy
+
+    def enum(cls, key, default):
+        v = d.get(key, default)
+        try:
+            return cls[str(v).upper()] if not isinstance(v, int) else cls(v)
+        except (KeyError, ValueError):
+            return cls[default.upper()]
+
+    history = enum(HistoryPolicy, "history", "keep_last")
+    depth = int(d.get("depth") or 10)
+    return QoSProfile(history=history if history != HistoryPolicy.UNKNOWN else HistoryPolicy.KEEP_LAST,
+                      depth=max(depth, 1), reliability=enum(ReliabilityPolicy, "reliability", "reliable"),
+                      durability=enum(DurabilityPolicy, "durability", "volatile"),
+                      liveliness=enum(LivelinessPolicy, "liveliness", "automatic"))
+
+
+def message_class(type_name: str):
+    """The Python class of ``pkg/msg/Name``."""
+    import importlib
+
+    pkg, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
 def quiet_publisher(node: Node, msg_type, topic: str, qos: QoSProfile):
     """A publisher without QoS-event handlers.
 

@@ -1,0 +1,125 @@
+"""``ros2 run rotor_sim recorder``: record the rig into a rosbag2-compatible MCAP bag.
+
+Subscribes to the topics matching its patterns as they appear, takes every
+message serialized (no decoding cost) and hands it to :class:`rotor_sim.bag.BagWriter`.
+SIGINT/SIGTERM finish the bag (exit 0); a full disk stops recording with a
+clear error (exit 1) and leaves every completed chunk readable.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import time
+from datetime import datetime
+from pathlib import Path
+
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.task import Future
+
+from . import ros_common as rc
+from .bag import COMPRESSION, BagError, BagWriter, TopicInfo
+
+DEFAULT_TOPICS = ["probes/*", "shaft", "analysis/*", "/clock", "/diagnostics"]
+
+
+class RecorderNode(Node):
+    NODE_NAME = "recorder"
+
+    def __init__(self) -> None:
+        super().__init__(self.NODE_NAME)
+        self.done = Future()
+        self.params = rc.ParameterSet(self)
+        self.params.declare([
+            rc.ParamDef("output", "", "bag directory; '' = ./rotor_sim_<date>_<time>; must not exist or be empty"),
+            rc.ParamDef("topics", DEFAULT_TOPICS, "topic names or glob patterns; relative ones are in the node's namespace"),
+            rc.ParamDef("compression", "zstd", "chunk compression: zstd, lz4 or none"),
+            rc.ParamDef("max_file_size", 0, "split: start a new .mcap file after this many bytes; 0 = never"),
+            rc.ParamDef("max_file_duration", 0.0, "split: start a new .mcap file after this many seconds; 0 = never"),
+            rc.ParamDef("chunk_size", 1 << 20, "uncompressed bytes per chunk (what a crash can lose at most)"),
+        ])
+        v = self.params.value
+        out = v("output") or f"rotor_sim_{datetime.now().strftime('%Y%m%d_%H%M%S')}"
+        if v("compression") not in COMPRESSION:
+            raise rc.StartupError(f"compression: unknown {v('compression')!r}; allowed: {', '.join(COMPRESSION)}")
+        if v("max_file_size") < 0 or v("max_file_duration") < 0 or v("chunk_size") < 1:
+            raise rc.StartupError("max_file_size, max_file_duration must be >= 0 and chunk_size >= 1")
+        try:
+            self.writer = BagWriter(out, v("compression"), v("max_file_size"), v("max_file_duration"), v("chunk_size"))
+        except BagError as exc:
+            raise rc.StartupError(str(exc)) from None
+        ns = self.get_namespace().rstrip("/")
+        self.patterns = [p if p.startswith("/") else f"{ns}/{p}" for p in v("topics")]
+        self.subs: dict[str, object] = {}
+        self.create_timer(0.5, self._discover)
+        self.create_timer(1.0, self._flush)
+        self._discover()
+        self.get_logger().info(f"recording to {Path(out).resolve()} ({', '.join(self.patterns)})")
+
+    def _discover(self) -> None:
+        if self.writer.failed is not None:
+            return
+        for name, types in self.get_topic_names_and_types():
+            if name in self.subs or not any(fnmatch.fnmatchcase(name, p) for p in self.patterns) or len(types) != 1:
+                continue
+            infos = self.get_publishers_info_by_topic(name)
+            if not infos:
+                continue
+            offered = tuple(rc.qos_to_dict(i.qos_profile) for i in infos)
+            best_effort = any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
+            # reliable publishers: KEEP_ALL, so DDS flow control rather than a queue overflow decides
+            qos = (QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT)
+                   if best_effort else QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE))
+            try:
+                cls = rc.message_class(types[0])
+                self.writer.add_topic(TopicInfo(name, types[0], offered))
+            except (ImportError, AttributeError, ValueError, BagError) as exc:
+                self.get_logger().warning(f"not recording {name} ({types[0]}): {exc}")
+                self.subs[name] = None
+                continue
+            self.subs[name] = self.create_subscription(cls, name, lambda data, n=name: self._on_msg(n, data), qos,
+                                                       raw=True)
+            self.get_logger().info(f"recording {name} [{types[0]}]")
+
+    def _on_msg(self, topic: str, data: bytes) -> None:
+        if self.writer.failed is not None:
+            return
+        now = self.get_clock().now().nanoseconds  # simulated time when use_sim_time is true
+        try:
+            self.writer.write(topic, data, now if now > 0 else time.time_ns())
+        except BagError as exc:
+            self._fail(exc)
+
+    def _flush(self) -> None:
+        try:
+            self.writer.flush()
+        except BagError as exc:
+            self._fail(exc)
+
+    def _fail(self, exc: BagError) -> None:
+        self.get_logger().error(str(exc))
+        for sub in self.subs.values():
+            if sub is not None:
+                self.destroy_subscription(sub)
+        self.subs = {k: None for k in self.subs}
+        if not self.done.done():
+            self.done.set_result(1)
+
+    def close(self) -> None:
+        # runs after shutdown: a plain logger, the node's one can no longer publish to /rosout
+        logger = rclpy.logging.get_logger(self.NODE_NAME)
+        try:
+            path = self.writer.close()
+            total = sum(self.writer.counts.values())
+            logger.info(f"bag {path}: {total} messages on {len(self.writer.topics)} topics")
+        except BagError as exc:
+            logger.error(str(exc))
+
+
+def main(args=None) -> None:
+    rc.run_node(RecorderNode, args)
+
+
+if __name__ == "__main__":
+    main()

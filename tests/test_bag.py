@@ -1,0 +1,158 @@
+"""Bags: round trips checked by readers nobody here wrote (rosbags, mcap), truncation, repair, bad output."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from mcap.reader import make_reader
+from rclpy.serialization import serialize_message
+from rosbags.highlevel import AnyReader
+
+from rotor_sim import bag
+from rotor_sim import ros_common as rc
+from rotor_sim.blocks import ProbeBlock
+
+PERIOD = 1e-4
+N = 500
+
+
+def probe_msg(k, skip=0):
+    t = np.arange(N) * PERIOD
+    b = ProbeBlock((k + skip) * N * 100_000, t, np.sin(2 * np.pi * 50 * t) * 1e-5 * (k + 1), np.cos(t) * 1e-6,
+                   np.mod(2 * np.pi * 100 * t, 2 * np.pi))
+    return serialize_message(rc.block_msg(b, "rotor_sim/disc_probes"))
+
+
+def write_bag(path, n=40, compression="zstd", chunk_size=1 << 20, max_file_size=0, drop=()):
+    with bag.BagWriter(path, compression=compression, chunk_size=chunk_size, max_file_size=max_file_size) as w:
+        w.add_topic(bag.TopicInfo("/rig/probes/disc", "sensor_msgs/msg/PointCloud2", (bag.qos_dict(depth=1000),)))
+        w.add_topic(bag.TopicInfo("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", (bag.qos_dict(),)))
+        for k in range(n):
+            if k in drop:
+                continue
+            w.write("/rig/probes/disc", probe_msg(k), 1_000_000_000 + k * 50_000_000)
+            if k % 10 == 0:
+                arr = DiagnosticArray(status=[rc.diagnostic("simulator: rotor model", "/rig/simulator", 0, "running",
+                                                            {"case": 2, "bearing": "uncavitated"})])
+                w.write("/diagnostics", serialize_message(arr), 1_000_000_000 + k * 50_000_000)
+    return path
+
+
+@pytest.mark.parametrize("compression", ["zstd", "lz4", "none"])
+def test_rosbags_reads_every_message(tmp_path, compression):
+    d = write_bag(tmp_path / "b", compression=compression)
+    n = {"sensor_msgs/msg/PointCloud2": 0, "diagnostic_msgs/msg/DiagnosticArray": 0}
+    with AnyReader([d]) as r:
+        for con, _ts, raw in r.messages():
+            m = r.deserialize(raw, con.msgtype)
+            n[con.msgtype] += 1
+            if con.msgtype == "sensor_msgs/msg/PointCloud2":
+                assert m.width == N and [f.name for f in m.fields] == ["t", "x", "y", "phase"]
+        assert r.duration > 0
+    assert n == {"sensor_msgs/msg/PointCloud2": 40, "diagnostic_msgs/msg/DiagnosticArray": 4}
+    meta = (d / "metadata.yaml").read_text()
+    assert "version: 9" in meta and "storage_identifier: mcap" in meta and "RIHS01_" in meta
+
+
+def test_mcap_reader_checks_summary_indexes_and_metadata(tmp_path):
+    d = write_bag(tmp_path / "b", chunk_size=64 * 1024)
+    f = bag.bag_files(d)[0]
+    with open(f, "rb") as fh:
+        r = make_reader(fh)
+        header = r.get_header()
+        s = r.get_summary()
+        assert header.profile == "ros2"
+        assert s.statistics.message_count == 44
+        assert s.statistics.channel_message_counts and sum(s.statistics.channel_message_counts.values()) == 44
+        assert len(s.chunk_indexes) > 1 and all(ci.message_index_offsets for ci in s.chunk_indexes)
+        assert {sc.encoding for sc in s.schemas.values()} == {"ros2msg"}
+        pc2 = next(sc for sc in s.schemas.values() if sc.name == "sensor_msgs/msg/PointCloud2")
+        text = pc2.data.decode()
+        assert "MSG: std_msgs/Header" in text and "MSG: sensor_msgs/PointField" in text and "MSG: builtin_interfaces/Time" in text
+        assert all(ch.message_encoding == "cdr" and "offered_qos_profiles" in ch.metadata for ch in s.channels.values())
+        # by index, in log-time order, only one topic
+        msgs = list(r.iter_messages(topics=["/rig/probes/disc"], log_time_order=True))
+        assert len(msgs) == 40 and all(a[2].log_time <= b[2].log_time for a, b in zip(msgs, msgs[1:]))
+        meta = list(r.iter_metadata())
+        assert any(m.name == "rosbag2" and "serialized_metadata" in m.metadata for m in meta)
+
+
+def test_probe_arrays_with_gaps_and_info(tmp_path):
+    d = write_bag(tmp_path / "b", drop=(7, 8))
+    tracks = bag.read_probe_planes(d)
+    tr = tracks["/rig/probes/disc"]
+    assert tr.t.size == 38 * N
+    assert tr.sample_rate == pytest.approx(1 / PERIOD)
+    assert len(tr.gaps) == 1
+    a, b = tr.gaps[0]
+    assert b - a == pytest.approx(2 * N * PERIOD + PERIOD)  # two blocks missing
+    info = bag.info(d)
+    assert info["topics"]["/rig/probes/disc"]["count"] == 38
+    assert len(info["probe_streams"]["/rig/probes/disc"]["gaps"]) == 1
+
+
+def test_truncated_file_is_read_up_to_the_last_chunk_and_repaired(tmp_path, cli):
+    d = write_bag(tmp_path / "b", n=80, chunk_size=32 * 1024)
+    f = bag.bag_files(d)[0]
+    data = f.read_bytes()
+    cut = tmp_path / "cut"
+    cut.mkdir()
+    (cut / "cut_0.mcap").write_bytes(data[: int(len(data) * 0.6)])  # power cut mid-write: no summary, no footer
+    msgs = list(bag.iter_messages(cut))
+    probes = [m for m in msgs if m.topic == "/rig/probes/disc"]
+    assert 30 < len(probes) < 80
+    stamps = [bag.decode_probe_block(m.data).stamp_ns for m in probes]
+    assert stamps == [k * N * 100_000 for k in range(len(probes))]  # a clean prefix, nothing garbled
+    r = cli("bag", "repair", str(cut), "--out", str(tmp_path / "fixed"))
+    assert r.returncode == 0, r.stderr
+    with AnyReader([tmp_path / "fixed"]) as rd:
+        assert sum(1 for _ in rd.messages()) == len(msgs)
+    r = cli("bag", "info", str(tmp_path / "fixed"))
+    assert json.loads(r.stdout)["topics"]["/rig/probes/disc"]["count"] == len(probes)
+
+
+def test_split_by_size(tmp_path):
+    d = write_bag(tmp_path / "b", n=60, chunk_size=16 * 1024, max_file_size=100 * 1024, compression="none")
+    files = bag.bag_files(d)
+    assert len(files) > 2
+    assert sum(1 for m in bag.iter_messages(d) if m.topic == "/rig/probes/disc") == 60
+    with AnyReader([d]) as r:
+        assert sum(1 for _ in r.messages()) == 66
+
+
+def test_output_directory_that_is_not_empty_is_refused(tmp_path):
+    d = tmp_path / "b"
+    d.mkdir()
+    (d / "keep.txt").write_text("mine")
+    with pytest.raises(bag.BagError, match="not empty"):
+        bag.BagWriter(d)
+    assert (d / "keep.txt").read_text() == "mine" and sorted(p.name for p in d.iterdir()) == ["keep.txt"]
+    f = tmp_path / "file"
+    f.write_text("x")
+    with pytest.raises(bag.BagError, match="cannot create output directory"):
+        bag.BagWriter(f / "sub")
+
+
+def test_disk_full_gives_a_clear_error_and_keeps_completed_chunks(tmp_path):
+    # RLIMIT_FSIZE makes writes beyond 200 kB fail as a full disk would (EFBIG; Python ignores SIGXFSZ).
+    code = f"""
+import resource, sys
+sys.path.insert(0, {str(Path(__file__).parent)!r})
+resource.setrlimit(resource.RLIMIT_FSIZE, (200_000, 200_000))
+from test_bag import write_bag
+from rotor_sim.bag import BagError
+try:
+    write_bag(__import__('pathlib').Path({str(tmp_path / 'full')!r}), n=400, chunk_size=16 * 1024, compression='none')
+except BagError as e:
+    print('ERR', e)
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert "ERR" in r.stdout and "disk full" in r.stdout and "repair" in r.stdout, r.stdout + r.stderr
+    msgs = list(bag.iter_messages(tmp_path / "full"))
+    assert len(msgs) > 5
+    stamps = [bag.decode_probe_block(m.data).stamp_ns for m in msgs if m.topic.endswith("disc")]
+    assert stamps == sorted(stamps)
