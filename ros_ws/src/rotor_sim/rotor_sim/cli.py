@@ -81,6 +81,14 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument("--out", help="write the JSON report here instead of stdout")
     an.set_defaults(func=cmd_analyze)
 
+    pp = sub.add_parser("paper", help="reproduce Simulations 1-5 of the seed paper: figures, report.md, results.json")
+    pp.add_argument("--out", required=True, help="output directory")
+    pp.add_argument("--duration", type=_positive_float("--duration"), help="simulated time of every run, s (default: the Table's)")
+    pp.add_argument("--jobs", type=int, help="worker processes (default: all cores)")
+    pp.add_argument("--no-convergence", action="store_true", help="skip the half-step repeats")
+    pp.add_argument("--no-readings", action="store_true", help="skip the alternative reading of p0")
+    pp.set_defaults(func=cmd_paper)
+
     bg = sub.add_parser("bag", help="inspect or repair a rosbag2 MCAP bag")
     bsub = bg.add_subparsers(dest="bag_command", required=True, parser_class=_Parser)
     bi = bsub.add_parser("info", help="topics, counts, duration and probe-stream gaps (JSON)")
@@ -91,6 +99,25 @@ def build_parser() -> argparse.ArgumentParser:
     br.add_argument("--out", help="new bag directory (default: BAG-repaired); never overwritten")
     br.set_defaults(func=cmd_bag_repair)
     return parser
+
+
+def cmd_paper(args: argparse.Namespace) -> int:
+    import time
+    from pathlib import Path
+
+    from .paper import reproduce
+
+    start = time.monotonic()
+    tty = sys.stderr.isatty()
+
+    def progress(i: int, n: int, what: str) -> None:
+        line = f"[{i}/{n}] {what}, {time.monotonic() - start:.0f} s"
+        print(("\r" + line.ljust(70)) if tty else line, end="" if tty and i < n else "\n", file=sys.stderr, flush=True)
+
+    res = reproduce(Path(args.out), duration=args.duration, jobs=args.jobs,
+                    with_convergence=not args.no_convergence, with_readings=not args.no_readings, progress=progress)
+    print(f"wrote {args.out}/report.md, results.json and figures; {res['wall_time_s']:.1f} s", file=sys.stderr)
+    return 0
 
 
 def cmd_bag_info(args: argparse.Namespace) -> int:

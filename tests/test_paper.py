@@ -1,0 +1,55 @@
+"""Short version of the paper reproduction: figures, report and results come from the simulation."""
+
+import json
+
+import pytest
+
+
+@pytest.fixture(scope="module")
+def paper_out(tmp_path_factory):
+    from conftest import run_cli
+
+    out = tmp_path_factory.mktemp("paper")
+    r = run_cli("paper", "--out", str(out), "--duration", "3", timeout=600)
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+def test_figures_for_every_run(paper_out):
+    pngs = sorted(p.name for p in paper_out.glob("*.png"))
+    assert len(pngs) == 10 * 4
+    for kind in ("waveforms", "orbits", "phase", "spectrum"):
+        assert sum(kind in n for n in pngs) == 10
+    for p in paper_out.glob("*.png"):
+        data = p.read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+
+
+def test_results_come_from_the_simulation(paper_out):
+    res = json.loads((paper_out / "results.json").read_text())
+    runs = res["runs"]
+    assert len(runs) == 10 + 10 + 5  # literal, half step, p0 = 0 reading for the cavitated ones
+    s1 = runs["sim1_uncavitated_literal"]
+    # Sec. 3.1: unbalance forcing at the 50 Hz running speed dominates the disc
+    assert s1["peaks"]["xc"][0]["frequency"] == pytest.approx(50.0, abs=0.1)
+    assert s1["peaks"]["xc"][0]["relative_power"] == 1.0
+    assert s1["natural_frequency"] == pytest.approx((1e6 / 10) ** 0.5 / (2 * 3.141592653589793), rel=1e-9)
+    # W = m g and 2 R L p0 from Table 1: 10 kg x 9.81; 2 x 0.05 x 0.05 x 2e5 Pa
+    assert s1["static_load"] == pytest.approx(98.1) and s1["supply_force"] == pytest.approx(1000.0)
+    # Simulation 2 cavitated at the Table's 1e-3 s reaches the wall: reported with its time, the set goes on
+    s2c = runs["sim2_cavitated_literal"]
+    assert s2c["contact"] is not None and 0 < s2c["contact"]["time"] < 3
+    assert runs["sim2_cavitated_literal_dt0.5"]["dt"] == pytest.approx(5e-4)
+    for r in runs.values():
+        assert r["wall_time_s"] > 0
+        if not r["contact"]:
+            assert 0 <= r["journal_eps"]["steady_min"] <= r["journal_eps"]["steady_max"] < 1
+
+
+def test_report_has_a_row_and_verdict_per_run(paper_out):
+    text = (paper_out / "report.md").read_text()
+    rows = [ln for ln in text.splitlines() if ln.startswith("| Sim. ") and ("agrees" in ln or "differs" in ln)]
+    assert len(rows) == 10
+    assert "260 Hz" in text and "8 and 72 Hz" in text
+    assert "reaches the wall at t =" in text
+    assert "## Convergence" in text and "2RLp0" in text
