@@ -73,7 +73,8 @@ def test_mcap_reader_checks_summary_indexes_and_metadata(tmp_path):
         pc2 = next(sc for sc in s.schemas.values() if sc.name == "sensor_msgs/msg/PointCloud2")
         text = pc2.data.decode()
         assert "MSG: std_msgs/Header" in text and "MSG: sensor_msgs/PointField" in text and "MSG: builtin_interfaces/Time" in text
-        assert all(ch.message_encoding == "cdr" and "offered_qos_profiles" in ch.metadata for ch in s.channels.values())
+        assert all(ch.message_encoding == "cdr" and "offered_qos_profiles" in ch.metadata
+                   and ch.metadata["topic_type_hash"].startswith("RIHS01_") for ch in s.channels.values())
         # by index, in log-time order, only one topic
         msgs = list(r.iter_messages(topics=["/rig/probes/disc"], log_time_order=True))
         assert len(msgs) == 40 and all(a[2].log_time <= b[2].log_time for a, b in zip(msgs, msgs[1:]))

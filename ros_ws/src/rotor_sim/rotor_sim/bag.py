@@ -167,7 +167,8 @@ class BagWriter:
                 name=topic.type, encoding="ros2msg", data=msgdefs.definition(topic.type).encode())
         self._channels[topic.name] = self._writer.register_channel(
             topic=topic.name, message_encoding="cdr", schema_id=self._schemas[topic.type],
-            metadata={"offered_qos_profiles": dump_qos(topic.qos)})
+            # as rosbag2 (Jazzy) writes: QoS profiles and the RIHS01 type hash
+            metadata={"offered_qos_profiles": dump_qos(topic.qos), "topic_type_hash": msgdefs.type_hash(topic.type)})
 
     def _finish_file(self) -> None:
         if self._writer is None:

@@ -24,6 +24,12 @@ log = logging.getLogger(__name__)
 _MODEL_CODE = {BearingModel.UNCAVITATED: model.UNCAVITATED, BearingModel.CAVITATED: model.CAVITATED}
 
 
+def whole_ratio(ratio: float) -> int | None:
+    """``round(ratio)`` when ``ratio`` is a whole number >= 1 (to 1e-6 relative), else None."""
+    n = round(ratio)
+    return int(n) if n >= 1 and abs(ratio - n) <= 1e-6 * ratio else None
+
+
 def steps_per_sample(dt: float, sample_rate: float | None, max_rate: float | None = None) -> int:
     """Number of RK4 steps per output sample.
 
@@ -49,14 +55,14 @@ def steps_per_sample(dt: float, sample_rate: float | None, max_rate: float | Non
     if not (sample_rate > 0 and math.isfinite(sample_rate)):
         raise ParameterError("sample_rate", f"must be > 0 Hz, got {sample_rate!r}")
     ratio = 1.0 / (sample_rate * dt)
-    stride = round(ratio)
-    if stride < 1 or abs(ratio - stride) > 1e-6 * ratio:
+    stride = whole_ratio(ratio)
+    if stride is None:
         raise ParameterError(
             "sample_rate",
             f"{sample_rate:g} Hz is not a whole number of steps of dt = {dt:g} s "
-            f"(1/(rate*dt) = {ratio:.6g}); use 1/(n*dt) for a whole n >= 1, e.g. {1.0 / (max(1, stride) * dt):g} Hz",
+            f"(1/(rate*dt) = {ratio:.6g}); use 1/(n*dt) for a whole n >= 1, e.g. {1.0 / (max(1, round(ratio)) * dt):g} Hz",
         )
-    return int(stride)
+    return stride
 
 
 @dataclass(frozen=True)

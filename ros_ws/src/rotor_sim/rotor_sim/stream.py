@@ -21,7 +21,7 @@ import numpy as np
 from .blocks import ProbeBlock, wrap_phase
 from .errors import ParameterError, SimulationError
 from .probe import ProbeConfig, ProbePair
-from .simulation import RotorSimulation, Samples
+from .simulation import RotorSimulation, Samples, whole_ratio
 
 log = logging.getLogger(__name__)
 
@@ -40,14 +40,14 @@ def block_size(sample_rate: float, publish_rate: float) -> int:
     if not (publish_rate > 0 and math.isfinite(publish_rate)):
         raise ParameterError("publish_rate", f"must be > 0 blocks/s, got {publish_rate!r}")
     ratio = sample_rate / publish_rate
-    n = round(ratio)
-    if n < 1 or abs(ratio - n) > 1e-6 * ratio:
+    n = whole_ratio(ratio)
+    if n is None:
         raise ParameterError(
             "publish_rate",
             f"{publish_rate:g} blocks/s does not divide sample_rate = {sample_rate:g} Hz into whole blocks "
             f"(ratio {ratio:.6g}); allowed: sample_rate / n for whole n >= 1",
         )
-    return int(n)
+    return n
 
 
 @dataclass
