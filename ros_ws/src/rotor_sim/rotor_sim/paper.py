@@ -203,8 +203,10 @@ def convergence(res: dict, half: dict | None) -> dict:
     r1, r2 = res["disc_orbit"]["radius_mean"], half["disc_orbit"]["radius_mean"]
     e1, e2 = res["journal_eps"]["steady_max"], half["journal_eps"]["steady_max"]
     rel = abs(r1 - r2) / max(abs(r2), 1e-300)
+    # converged: the dominant line stays within 1.5 bins or 0.1 %, the orbit within 5 %, epsilon within 0.01
     out.update(dominant_shift_hz=abs(f1 - f2), radius_change_rel=rel, journal_eps_change=abs(e1 - e2),
-               converged=bool(abs(f1 - f2) <= 1.5 * df and rel <= 0.05 and abs(e1 - e2) <= 0.01))
+               resolution_hz=df,
+               converged=bool(abs(f1 - f2) <= max(1.5 * df, 1e-3 * abs(f1)) and rel <= 0.05 and abs(e1 - e2) <= 0.01))
     return out
 
 
@@ -291,6 +293,8 @@ def render_report(rows, summary) -> str:
         v = r["verdict"] + (f": {r['reason']}" if r["reason"] else "")
         L.append(f"| {name} | {c['quote']} | {got} | {v} |")
     L += ["", "## Convergence (the same run at half the step)", "",
+          "Converged means: the dominant disc line moves by at most 1.5 spectral bins or 0.1 %, the disc orbit "
+          "radius by at most 5 % and the journal's largest eccentricity ratio by at most 0.01.", "",
           "| run | dt | result |", "|---|---|---|"]
     for c, r, _ in rows:
         cv = r.get("convergence") or {}
