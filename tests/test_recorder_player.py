@@ -57,7 +57,7 @@ def test_record_then_replay_into_the_analyzer(ros_node, tmp_path, cli):
     states = []
     sub = ros_node.create_subscription(String, f"{ns}/analysis/journal/state", states.append, 1000)
     an2 = NodeProcess("analyzer", "-p", "case:=2", "-r", f"__ns:={ns}")
-    play = NodeProcess("player", "-p", f"bag:={out}", "-p", "rate:=2.0",
+    play = NodeProcess("player", "-p", f"bag:={out}", "-p", "rate:=2.0", "-p", "delay:=3.0",
                        "-p", f"topics:=[{ns}/probes/disc,{ns}/probes/journal]")
     try:
         assert spin_until(ros_node, lambda: play.proc.poll() is not None, 60)
@@ -68,8 +68,10 @@ def test_record_then_replay_into_the_analyzer(ros_node, tmp_path, cli):
         an2.stop()
         ros_node.destroy_subscription(sub)
     replayed = [m.data for m in states]
+    # the same final state, through the same states (the first reports may precede the test's match)
     assert replayed and replayed[-1] == live[-1]
-    assert len(replayed) == pytest.approx(len(live), abs=3)
+    assert set(replayed) <= set(live)
+    assert len(replayed) >= 0.6 * len(live)
 
 
 def test_sigkill_leaves_a_readable_bag_and_repair_completes_it(ros_node, tmp_path, cli):
