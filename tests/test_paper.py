@@ -28,7 +28,7 @@ def test_figures_for_every_run(paper_out):
 def test_results_come_from_the_simulation(paper_out):
     res = json.loads((paper_out / "results.json").read_text())
     runs = res["runs"]
-    assert len(runs) == 10 + 10 + 5  # literal, half step, p0 = 0 reading for the cavitated ones
+    assert len(runs) == 10 + 10 + 5 + 10  # literal, half step, p0 = 0 (cavitated), W = 2 m g
     s1 = runs["sim1_uncavitated_literal"]
     # Sec. 3.1: unbalance forcing at the 50 Hz running speed dominates the disc
     assert s1["peaks"]["xc"][0]["frequency"] == pytest.approx(50.0, abs=0.1)
@@ -48,8 +48,10 @@ def test_results_come_from_the_simulation(paper_out):
 
 def test_report_has_a_row_and_verdict_per_run(paper_out):
     text = (paper_out / "report.md").read_text()
-    rows = [ln for ln in text.splitlines() if ln.startswith("| Sim. ") and ("agrees" in ln or "differs" in ln)]
+    main_table = text.split("## Convergence")[0]
+    rows = [ln for ln in main_table.splitlines() if ln.startswith("| Sim. ") and ("agrees" in ln or "differs" in ln)]
     assert len(rows) == 10
     assert "260 Hz" in text and "8 and 72 Hz" in text
     assert "reaches the wall at t =" in text
     assert "## Convergence" in text and "2RLp0" in text
+    assert "weight per bearing" in text and "whole record" in text

@@ -37,6 +37,9 @@ READINGS: dict[str, dict[str, float]] = {
     # The supply-pressure term 2 R L p0 of Eq. (7) dwarfs the static load in
     # every case (see the report); this reading drops it.
     "no_supply_pressure": {"supply_pressure": 0.0},
+    # The Nomenclature's "2W static load" could be read as W = 2 m g per
+    # bearing (the whole disc's weight on each); this reading doubles g.
+    "double_weight": {"gravity": 2 * 9.81},
 }
 OUTPUT_RATE = 2000.0  # Hz, at most (as the offline command line)
 SPECTRUM_FRACTION = 0.1  # spectra and steady-state figures from the last 10 % of the record ...
@@ -72,6 +75,8 @@ def spectral_peaks(x: np.ndarray, fs: float, n: int = 5) -> list[dict]:
     """The ``n`` strongest peaks of the normalised power spectrum of ``x``: frequency (Hz), relative power."""
     if len(x) < 16:
         return []
+    # a length with small prime factors (a record of N + 1 samples can be prime: a very slow FFT)
+    x = x[len(x) % 2048:] if len(x) > 8192 else x
     w = hann(len(x))
     amp = 2.0 * np.abs(np.fft.rfft((x - x.mean()) * w)) / w.sum()
     df = fs / len(x)
@@ -101,14 +106,19 @@ def steady_part(s: Samples) -> slice:
     return slice(int(np.searchsorted(s.t, s.t[-1] - span)), None)
 
 
-def features(s: Samples, clearance: float) -> dict:
+def features(s: Samples, clearance: float, whole_record: bool = False) -> dict:
     """Numbers the report compares: spectra peaks, orbit radii, journal eccentricity range."""
     fs = 1.0 / float(np.median(np.diff(s.t[:100]))) if len(s) > 2 else float("nan")
     st = steady_part(s)
     out: dict[str, Any] = {"sample_rate": fs, "steady_from": float(s.t[st][0]), "steady_to": float(s.t[-1]),
                            "peaks": {}}
+    if whole_record:
+        out["peaks_whole_record"] = {}
     for name in SIGNALS:
         out["peaks"][name] = spectral_peaks(s.column(name)[st], fs)
+        if whole_record:
+            # the paper does not say which part of the record its spectra use: the whole one, for comparison
+            out["peaks_whole_record"][name] = spectral_peaks(s.column(name), fs)
     xc, yc = s.column("xc")[st], s.column("yc")[st]
     r = np.hypot(xc - xc.mean(), yc - yc.mean())
     out["disc_orbit"] = {"centre": [float(xc.mean()), float(yc.mean())], "radius_min": float(r.min()),
@@ -138,7 +148,7 @@ def run_job(job: Job, out_dir: str | None) -> dict:
         "contact": None if s.error is None else {"time": s.error.time, "eccentricity": s.error.eccentricity},
         "simulated_to": float(s.t[-1]),
     }
-    res.update(features(s, cfg.params.clearance) if len(s) > 32 else {"peaks": {}})
+    res.update(features(s, cfg.params.clearance, whole_record=job.plots) if len(s) > 32 else {"peaks": {}})
     if job.plots and out_dir:
         from . import plots
 
@@ -156,13 +166,13 @@ def matches(freq: float, peaks: list[dict], min_power: float = 0.01) -> dict | N
     return best
 
 
-def verdict(claim: dict, res: dict, others: dict[str, dict]) -> tuple[str, str]:
-    """(agrees|differs, reason) for one run against its claim."""
+def verdict(claim: dict, res: dict, others: dict[str, dict], peaks: str = "peaks") -> tuple[str, str]:
+    """(agrees|differs, reason) for one run against its claim, with the spectra of ``peaks``."""
     if res.get("contact"):
         c = res["contact"]
         return "differs", f"the journal reached the wall at t = {c['time']:.4g} s (epsilon {c['eccentricity']:.5f})"
     reasons = []
-    allpeaks = [p for name in SIGNALS for p in res["peaks"].get(name, [])]
+    allpeaks = [p for name in SIGNALS for p in res[peaks].get(name, [])]
     for f in claim.get("frequencies", []):
         m = matches(f, allpeaks)
         if m is None:
@@ -219,6 +229,8 @@ def plan(duration: float | None, with_convergence: bool, with_readings: bool) ->
                 jobs.append(Job(case, bearing, "literal", 0.5, duration))
             if with_readings and bearing == "cavitated":
                 jobs.append(Job(case, bearing, "no_supply_pressure", 1.0, duration))
+            if with_readings:
+                jobs.append(Job(case, bearing, "double_weight", 1.0, duration))
     return jobs
 
 
@@ -247,9 +259,14 @@ def reproduce(out: Path, duration: float | None = None, jobs: int | None = None,
         res = results[key]
         res["convergence"] = convergence(res, results.get(key + "_dt0.5"))
         res["verdict"], res["reason"] = verdict(c, res, results)
+        if "peaks_whole_record" in res:
+            res["verdict_whole_record"], res["reason_whole_record"] = verdict(c, res, results, "peaks_whole_record")
         alt = results.get(f"sim{c['case']}_{c['bearing']}_no_supply_pressure")
         if alt:
             alt["verdict"], alt["reason"] = verdict(c, alt, results)
+        dw = results.get(f"sim{c['case']}_{c['bearing']}_double_weight")
+        if dw:
+            dw["verdict"], dw["reason"] = verdict(c, dw, results)
         rows.append((c, res, alt))
     summary = {"wall_time_s": total, "workers": workers, "duration": duration, "runs": results,
                "total_steps": sum(r["steps"] for r in results.values())}
@@ -268,8 +285,8 @@ def _finite(v):
     return v
 
 
-def _peaks_text(res: dict, name: str = "xc", n: int = 3) -> str:
-    ps = res.get("peaks", {}).get(name, [])[:n]
+def _peaks_text(res: dict, name: str = "xc", n: int = 3, which: str = "peaks") -> str:
+    ps = res.get(which, {}).get(name, [])[:n]
     return ", ".join(f"{p['frequency']:.2f} Hz ({p['relative_power']:.2f})" for p in ps) or "–"
 
 
@@ -325,7 +342,26 @@ def render_report(rows, summary) -> str:
           "the film carry the load.  Compare the two last columns to see whether the literal value or "
           "p0 = 0 (the named reading `no_supply_pressure`, i.e. `--set supply_pressure=0`) reproduces what the "
           "paper reports; the Table's literal value stays the default case data.",
-          "", "Other readings kept literal: W = m g per bearing (the Nomenclature's 2m disc and 2W load); "
+          "", "## Interpretation: the weight per bearing", "",
+          "Table 1's m is read as the disc mass per bearing (the disc is 2m, Fig. 1) and W = m g as the load per "
+          "bearing.  The reading `double_weight` (W = 2 m g per bearing) gives:", "",
+          "| run | literal (W = m g) | double_weight (W = 2 m g) |", "|---|---|---|"]
+    for c, r, _ in rows:
+        dw = summary["runs"].get(f"sim{c['case']}_{c['bearing']}_double_weight")
+        if dw is None:
+            continue
+        fmt = lambda x: x["verdict"] + (f" ({x['reason']})" if x["reason"] else "")
+        L.append(f"| Sim. {c['case']} {c['bearing']} | {fmt(r)} | {fmt(dw)} |")
+    L += ["", "## Interpretation: the part of the record the spectra come from", "",
+          "The paper does not say.  Verdicts with the spectra of the whole record instead of its last 10 %:", "",
+          "| run | last 10 % | whole record | whole-record disc x peaks |", "|---|---|---|---|"]
+    for c, r, _ in rows:
+        if "verdict_whole_record" not in r:
+            continue
+        L.append(f"| Sim. {c['case']} {c['bearing']} | {r['verdict']} | {r['verdict_whole_record']}"
+                 f"{' (' + r['reason_whole_record'] + ')' if r['reason_whole_record'] else ''} | "
+                 f"{_peaks_text(r, 'xc', 3, 'peaks_whole_record')} |")
+    L += ["", "Other readings kept literal: W = m g per bearing (the Nomenclature's 2m disc and 2W load); "
           "ω = 2π × the Table's Hz (Simulations 3–5's 15.92 and 31.83 Hz are 100 and 200 rad/s); "
           "Eq. (5) as printed, without the factor π of the classical full-film short bearing.", ""]
     return "\n".join(L)

@@ -13,11 +13,30 @@ import numpy as np
 
 from .spectrum import hann
 
-MAX_POINTS = 20000
+MAX_POINTS = 8000  # per line: enough for the eye, cheap to draw
 
 
 def _thin(n: int) -> slice:
     return slice(None, None, max(1, n // MAX_POINTS))
+
+
+def _envelope(t: np.ndarray, x: np.ndarray):
+    """Min/max of ``x`` per bin of samples: a thinned waveform without aliasing."""
+    k = max(1, len(x) // (MAX_POINTS // 2))
+    n = (len(x) // k) * k
+    if k == 1 or n == 0:
+        return t, x, x
+    xb = x[:n].reshape(-1, k)
+    return t[:n:k], xb.min(axis=1), xb.max(axis=1)
+
+
+def _last(n: int) -> slice:
+    """The last MAX_POINTS samples, contiguous (thinning a periodic orbit would alias it)."""
+    return slice(max(0, n - MAX_POINTS), None)
+
+
+def _first(n: int) -> slice:
+    return slice(0, min(n, MAX_POINTS))
 
 
 def run_figures(s, cfg, out: Path, key: str, steady: slice) -> list[str]:
@@ -29,12 +48,12 @@ def run_figures(s, cfg, out: Path, key: str, steady: slice) -> list[str]:
     title = f"Simulation {cfg.case}: {cfg.bearing.value}"
     um = 1e6
     files = []
-    th = _thin(len(s))
     t = s.t
 
     fig, axes = plt.subplots(4, 1, figsize=(10, 9), sharex=True)
     for ax, name in zip(axes, ("xc", "yc", "xj", "yj")):
-        ax.plot(t[th], s.column(name)[th] * um, lw=0.5)
+        tb, lo, hi = _envelope(t, s.column(name))
+        ax.fill_between(tb, lo * um, hi * um, lw=0.3)
         ax.set_ylabel(f"{name} (µm)")
     axes[-1].set_xlabel("time (s)")
     fig.suptitle(f"{title} — waveforms")
@@ -42,9 +61,11 @@ def run_figures(s, cfg, out: Path, key: str, steady: slice) -> list[str]:
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 5))
     for ax, (xn, yn, what) in zip(axes, (("xc", "yc", "disc centre"), ("xj", "yj", "journal centre"))):
-        ax.plot(s.column(xn)[th] * um, s.column(yn)[th] * um, lw=0.4, color="0.6", label="whole record")
-        st = s.column(xn)[steady], s.column(yn)[steady]
-        ax.plot(st[0][_thin(len(st[0]))] * um, st[1][_thin(len(st[1]))] * um, lw=0.6, label="steady part")
+        first, last = _first(len(s)), _last(len(s))
+        ax.plot(s.column(xn)[first] * um, s.column(yn)[first] * um, lw=0.4, color="0.6",
+                label=f"start ({t[first][-1] - t[0]:.3g} s)")
+        ax.plot(s.column(xn)[last] * um, s.column(yn)[last] * um, lw=0.6,
+                label=f"end ({t[-1] - t[last][0]:.3g} s)")
         if what.startswith("journal"):
             a = np.linspace(0, 2 * np.pi, 400)
             c = cfg.params.clearance * um
@@ -61,14 +82,12 @@ def run_figures(s, cfg, out: Path, key: str, steady: slice) -> list[str]:
     dt = float(np.median(np.diff(t[:100])))
     pairs = (("xc", s.column("vxc")), ("yc", s.column("vyc")),
              ("xj", np.gradient(s.column("xj"), dt)), ("yj", np.gradient(s.column("yj"), dt)))
+    last = _last(len(s))
     for ax, (name, v) in zip(axes.flat, pairs):
-        x = s.column(name)[steady]
-        vv = v[steady]
-        k = _thin(len(x))
-        ax.plot(x[k] * um, vv[k] * 1e3, lw=0.4)
+        ax.plot(s.column(name)[last] * um, v[last] * 1e3, lw=0.4)
         ax.set_xlabel(f"{name} (µm)")
         ax.set_ylabel(f"d{name}/dt (mm/s)")
-    fig.suptitle(f"{title} — phase diagrams (steady part)")
+    fig.suptitle(f"{title} — phase diagrams (last {t[-1] - t[last][0]:.3g} s)")
     files.append(_save(fig, out / f"{key}_phase.png"))
 
     fig, axes = plt.subplots(2, 1, figsize=(10, 7))
@@ -77,6 +96,7 @@ def run_figures(s, cfg, out: Path, key: str, steady: slice) -> list[str]:
     for ax, names, what in ((axes[0], ("xc", "yc"), "disc centre"), (axes[1], ("xj", "yj"), "journal centre")):
         for name in names:
             x = s.column(name)[steady]
+            x = x[len(x) % 2048:] if len(x) > 8192 else x  # FFT-friendly length
             w = hann(len(x))
             p = np.abs(np.fft.rfft((x - x.mean()) * w)) ** 2
             f = np.fft.rfftfreq(len(x), dt)
