@@ -242,3 +242,23 @@ def test_signal_ends_the_node_with_exit_code_0(ros_node, sig, scale):
         col.close()
     assert rc == 0, proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_params_file_overrides_the_case(ros_node, tmp_path):
+    # nested YAML as ROS writes it: initial.* and probe.* become dotted parameters
+    # ("/**/simulator" matches the node in any namespace)
+    pf = tmp_path / "rig.yaml"
+    pf.write_text("/**/simulator:\n  ros__parameters:\n    case: 3\n    speed: 20\n    initial:\n      yj: -2.0e-6\n"
+                  "    probe:\n      x_angle: 90.0\n      y_angle: 0.0\n")
+    ns = fresh_ns()
+    col = Collector(ros_node, ns)
+    with NodeProcess("simulator", "--params-file", str(pf), "-p", "time_scale:=0.0", "-p", "duration:=0.5",
+                     "-p", "wait_for_subscribers:=1", "-r", f"__ns:={ns}") as proc:
+        assert spin_until(ros_node, lambda: len(col.msgs["journal"]) >= 1 and len(col.msgs["shaft"]) >= 1, 60), proc.stderr
+        proc.wait(30)
+    col.close()
+    b = block_from_msg(col.msgs["journal"][0])
+    # probes at 90 deg (horizontal) and 0 deg (vertical) read x and y directly: t = 0 is the initial condition
+    assert b.x[0] == pytest.approx(0.0, abs=1e-18) and b.y[0] == pytest.approx(-2.0e-6, rel=1e-12)
+    assert col.msgs["shaft"][0].velocity[0] == pytest.approx(2 * math.pi * 20.0)
+    assert len(b) == 1000 // 20  # case 3 uncavitated: dt 1e-3 s -> 1 kHz, 20 blocks/s
