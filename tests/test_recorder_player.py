@@ -20,9 +20,14 @@ def test_record_then_replay_into_the_analyzer(ros_node, tmp_path, cli):
     an = NodeProcess("analyzer", "-p", "case:=2", "-r", f"__ns:={ns}")
     sim = NodeProcess("simulator", "-p", "case:=2", "-p", "time_scale:=4.0", "-p", "duration:=6.0",
                       "-p", "wait_for_subscribers:=2", "-r", f"__ns:={ns}")
+    live_states = []
+    live_sub = ros_node.create_subscription(String, f"{ns}/analysis/journal/state", live_states.append, 1000)
     try:
         assert sim.wait(90) == 0, sim.stderr
-        time.sleep(1.0)
+        # on a loaded machine the analyzer may still be working through its queue: let it finish
+        spin_until(ros_node, lambda: live_states and live_states[-1].data == "oil_whirl", 60)
+        spin_until(ros_node, lambda: False, 1.0)
+        ros_node.destroy_subscription(live_sub)
         assert an.stop(signal.SIGINT) == 0
         assert rec.stop(signal.SIGTERM) == 0, rec.stderr
     finally:

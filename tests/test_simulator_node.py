@@ -25,13 +25,16 @@ NS_COUNTER = iter(range(1000))
 
 
 class Collector:
+    """Two subscriptions per probe topic (reliable, best effort): simulators under test use wait_for_subscribers:=2."""
+
     def __init__(self, node, ns: str, reliable_depth: int = 1000):
         self.node = node
-        self.msgs = {"disc": [], "journal": [], "disc_be": [], "shaft": [], "diag": [], "clock": []}
+        self.msgs = {"disc": [], "journal": [], "disc_be": [], "journal_be": [], "shaft": [], "diag": [], "clock": []}
         self.subs = [
             node.create_subscription(PointCloud2, f"{ns}/probes/disc", self.msgs["disc"].append, QoSProfile(depth=reliable_depth)),
             node.create_subscription(PointCloud2, f"{ns}/probes/journal", self.msgs["journal"].append, QoSProfile(depth=reliable_depth)),
             node.create_subscription(PointCloud2, f"{ns}/probes/disc", self.msgs["disc_be"].append, qos_profile_sensor_data),
+            node.create_subscription(PointCloud2, f"{ns}/probes/journal", self.msgs["journal_be"].append, qos_profile_sensor_data),
             node.create_subscription(JointState, f"{ns}/shaft", self.msgs["shaft"].append, 100),
             node.create_subscription(DiagnosticArray, "/diagnostics", self.msgs["diag"].append, 100),
             node.create_subscription(Clock, "/clock", self.msgs["clock"].append, 100),
@@ -66,7 +69,8 @@ def fresh_ns():
 def test_stream_layout_rate_continuity_and_qos(ros_node):
     ns = fresh_ns()
     col = Collector(ros_node, ns)
-    with NodeProcess("simulator", "-p", "case:=2", "-r", f"__ns:={ns}") as proc:
+    # both subscriptions per topic matched before the first block, so t = 0 arrives too
+    with NodeProcess("simulator", "-p", "case:=2", "-p", "wait_for_subscribers:=2", "-r", f"__ns:={ns}") as proc:
         assert spin_until(ros_node, lambda: len(col.msgs["disc"]) >= 1, 30), proc.stop() or proc.stderr
         n0, t0 = len(col.msgs["disc"]), time.monotonic()
         spin_until(ros_node, lambda: False, 3.0)
@@ -111,7 +115,7 @@ def test_samples_equal_the_offline_command_line(ros_node, cli, tmp_path):
     ns = fresh_ns()
     col = Collector(ros_node, ns)
     with NodeProcess("simulator", "-p", "case:=2", "-p", "bearing:=cavitated", "-p", "dt:=0.0001",
-                     "-p", "time_scale:=0.0", "-p", "duration:=1.0", "-p", "wait_for_subscribers:=1",
+                     "-p", "time_scale:=0.0", "-p", "duration:=1.0", "-p", "wait_for_subscribers:=2",
                      "-r", f"__ns:={ns}") as proc:
         assert spin_until(ros_node, lambda: len(col.msgs["disc"]) >= 20 and len(col.msgs["journal"]) >= 20, 60), proc.stderr
         assert proc.wait(30) == 0  # exits by itself after `duration`
@@ -196,7 +200,7 @@ def test_wall_contact_gives_error_diagnostic_no_nan_and_reset_recovers(ros_node)
     ns = fresh_ns()
     col = Collector(ros_node, ns)
     with NodeProcess("simulator", "-p", "case:=2", "-p", "bearing:=cavitated", "-p", "time_scale:=0.0",
-                     "-p", "publish_rate:=100.0", "-p", "wait_for_subscribers:=1", "-r", f"__ns:={ns}") as proc:
+                     "-p", "publish_rate:=100.0", "-p", "wait_for_subscribers:=2", "-r", f"__ns:={ns}") as proc:
         err = lambda: any(s.level == DiagnosticStatus.ERROR for s in col.diag_status())
         assert spin_until(ros_node, err, 60), proc.stderr
         spin_until(ros_node, lambda: False, 1.0)  # drain what is still in flight
@@ -253,7 +257,7 @@ def test_params_file_overrides_the_case(ros_node, tmp_path):
     ns = fresh_ns()
     col = Collector(ros_node, ns)
     with NodeProcess("simulator", "--params-file", str(pf), "-p", "time_scale:=0.0", "-p", "duration:=0.5",
-                     "-p", "wait_for_subscribers:=1", "-r", f"__ns:={ns}") as proc:
+                     "-p", "wait_for_subscribers:=2", "-r", f"__ns:={ns}") as proc:
         assert spin_until(ros_node, lambda: len(col.msgs["journal"]) >= 1 and len(col.msgs["shaft"]) >= 1, 60), proc.stderr
         proc.wait(30)
     col.close()

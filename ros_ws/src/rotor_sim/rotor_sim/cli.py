@@ -124,8 +124,9 @@ def cmd_bag_info(args: argparse.Namespace) -> int:
     import json
 
     from . import bag
+    from .report import clean_json
 
-    print(json.dumps(bag.info(args.bag), indent=1, allow_nan=False, default=str))
+    print(json.dumps(clean_json(bag.info(args.bag)), indent=1, allow_nan=False, default=str))
     return 0
 
 

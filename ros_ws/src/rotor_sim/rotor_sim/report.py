@@ -99,6 +99,11 @@ def load_signals(path: str | Path) -> SignalSet:
     return bag.signals_for_analysis(p)
 
 
+def clean_json(v: Any) -> Any:
+    """``v`` with every non-finite float replaced by None (JSON has no NaN)."""
+    return _clean(v)
+
+
 def _clean(v: Any) -> Any:
     if isinstance(v, float):
         return v if math.isfinite(v) else None

@@ -218,11 +218,13 @@ def block_from_msg(msg: PointCloud2) -> blocks.ProbeBlock:
 
 
 def diagnostic(name: str, hardware_id: str, level: int, message: str, values: dict[str, Any]) -> DiagnosticStatus:
-    """A DiagnosticStatus; float values are formatted with 6 significant digits, non-finite ones as 'nan'."""
+    """A DiagnosticStatus; floats with 6 significant digits; unknown (non-finite) values are left out, never 'nan'."""
     kv = []
     for k, v in values.items():
         if isinstance(v, float):
-            text = f"{v:.6g}" if math.isfinite(v) else "nan"
+            if not math.isfinite(v):
+                continue
+            text = f"{v:.6g}"
         else:
             text = str(v)
         kv.append(KeyValue(key=k, value=text))
