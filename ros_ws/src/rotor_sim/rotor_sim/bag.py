@@ -137,14 +137,12 @@ class BagWriter:
                 raise BagError(f"output {d} exists and is not a directory; nothing written")
             if any(d.iterdir()):
                 raise BagError(f"output directory {d} exists and is not empty; choose another (nothing overwritten)")
-        parent = d.parent if str(d.parent) else Path(".")
         try:
             d.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise BagError(f"cannot create output directory {d}: {exc.strerror}") from None
         if not os.access(d, os.W_OK | os.X_OK):
             raise BagError(f"no write permission in {d}")
-        del parent
 
     def _open_file(self) -> None:
         path = self.directory / f"{self.directory.name}_{len(self.files)}.mcap"
@@ -335,7 +333,7 @@ def _stream_records(fh) -> Iterator[Any]:
     try:
         for rec in StreamReader(fh, skip_magic=False).records:
             yield rec
-    except (McapError, EOFError, ValueError, OSError, Exception) as exc:  # truncated: stop at the last good record
+    except Exception as exc:  # noqa: BLE001 - any damage (truncation, garbage): stop at the last good record
         log.warning("stopped at a damaged or truncated record (%s): later data is lost", type(exc).__name__)
 
 
@@ -521,13 +519,38 @@ def is_probe_topic(topic: str, type_name: str) -> bool:
     return type_name == "sensor_msgs/msg/PointCloud2" and topic.rsplit("/", 2)[-2:-1] == ["probes"]
 
 
+@dataclass
+class _Scan:
+    """What one pass over a bag collects."""
+
+    topics: dict[str, dict] = field(default_factory=dict)
+    blocks: dict[str, list[ProbeBlock]] = field(default_factory=dict)
+    start: int | None = None
+    end: int | None = None
+    case: tuple[int, str] | None = None  # (case, bearing) from the simulator's /diagnostics
+
+
+def _scan(path: str | os.PathLike[str]) -> _Scan:
+    sc = _Scan()
+    for m in iter_messages(path):
+        t = sc.topics.setdefault(m.topic, {"type": m.type, "count": 0})
+        t["count"] += 1
+        sc.start = m.log_time if sc.start is None else min(sc.start, m.log_time)
+        sc.end = m.log_time if sc.end is None else max(sc.end, m.log_time)
+        if is_probe_topic(m.topic, m.type):
+            sc.blocks.setdefault(m.topic, []).append(decode_probe_block(m.data))
+        elif sc.case is None and m.type == "diagnostic_msgs/msg/DiagnosticArray":
+            for st in decode_diagnostics(m.data):
+                case = st["values"].get("case")
+                if st["name"].endswith("rotor model") and case and case.isdigit():
+                    sc.case = (int(case), st["values"].get("bearing", "uncavitated"))
+                    break
+    return sc
+
+
 def read_probe_planes(path: str | os.PathLike[str]) -> dict[str, ProbeTrack]:
     """The probe topics of a bag (``.../probes/<plane>``) as continuous arrays, keyed by topic."""
-    blocks: dict[str, list[ProbeBlock]] = {}
-    for m in iter_messages(path):
-        if is_probe_topic(m.topic, m.type):
-            blocks.setdefault(m.topic, []).append(decode_probe_block(m.data))
-    return {topic: _track(topic, bl) for topic, bl in blocks.items()}
+    return {topic: _track(topic, bl) for topic, bl in _scan(path).blocks.items()}
 
 
 def _track(topic: str, blocks: list[ProbeBlock]) -> ProbeTrack:
@@ -564,25 +587,16 @@ def _track(topic: str, blocks: list[ProbeBlock]) -> ProbeTrack:
 # -- summaries ---------------------------------------------------------------------------------------
 def info(path: str | os.PathLike[str]) -> dict:
     """Topics, counts, duration and probe-stream gaps of a bag."""
-    topics: dict[str, dict] = {}
-    start, end = None, None
-    probe: dict[str, list[ProbeBlock]] = {}
-    for m in iter_messages(path):
-        t = topics.setdefault(m.topic, {"type": m.type, "count": 0})
-        t["count"] += 1
-        start = m.log_time if start is None else min(start, m.log_time)
-        end = m.log_time if end is None else max(end, m.log_time)
-        if is_probe_topic(m.topic, m.type):
-            probe.setdefault(m.topic, []).append(decode_probe_block(m.data))
+    sc = _scan(path)
     out = {
         "bag": str(path),
         "files": [str(f) for f in bag_files(path)],
-        "messages": sum(t["count"] for t in topics.values()),
-        "duration_s": ((end - start) * 1e-9) if start is not None else 0.0,
-        "topics": topics,
+        "messages": sum(t["count"] for t in sc.topics.values()),
+        "duration_s": ((sc.end - sc.start) * 1e-9) if sc.start is not None else 0.0,
+        "topics": sc.topics,
         "probe_streams": {},
     }
-    for topic, bl in probe.items():
+    for topic, bl in sc.blocks.items():
         tr = _track(topic, bl)
         out["probe_streams"][topic] = {
             "samples": int(tr.t.size), "sample_rate_hz": tr.sample_rate,
@@ -608,29 +622,24 @@ def repair(path: str | os.PathLike[str], out: str | os.PathLike[str]) -> dict:
 
 
 def signals_for_analysis(path: str | os.PathLike[str]):
-    """A :class:`rotor_sim.report.SignalSet` from a bag's probe topics.
+    """A :class:`rotor_sim.report.SignalSet` from a bag's probe topics (one pass over the bag).
 
     The natural frequency and clearance come from the simulator's
-    ``/diagnostics`` in the bag (its case number), when recorded.
+    ``/diagnostics`` in the bag (its case number), when recorded.  Planes are
+    named by the topic's last part (``journal``), or by the whole topic when
+    two namespaces share one.
     """
+    from .cases import resolve_run
     from .report import PlaneSignal, SignalSet
 
-    tracks = read_probe_planes(path)
-    if not tracks:
+    sc = _scan(path)
+    if not sc.blocks:
         raise BagError(f"{path}: no probe topics (.../probes/<plane>, sensor_msgs/msg/PointCloud2) in the bag")
     fn = clearance = None
-    for m in iter_messages(path, topics=None):
-        if m.type == "diagnostic_msgs/msg/DiagnosticArray":
-            for st in decode_diagnostics(m.data):
-                case = st["values"].get("case")
-                if st["name"].endswith("rotor model") and case and case.isdigit():
-                    from .cases import resolve_run
-
-                    p = resolve_run(int(case), st["values"].get("bearing", "uncavitated"), {}).params
-                    fn, clearance = p.natural_frequency, p.clearance
-                    break
-            if fn:
-                break
-    planes = [PlaneSignal(topic.rsplit("/", 1)[-1] if sum(1 for k in tracks if k.rsplit("/", 1)[-1] == topic.rsplit("/", 1)[-1]) == 1 else topic,
-                          tr.blocks, 45.0, -45.0) for topic, tr in tracks.items()]
+    if sc.case is not None:
+        p = resolve_run(sc.case[0], sc.case[1], {}).params
+        fn, clearance = p.natural_frequency, p.clearance
+    leaves = [topic.rsplit("/", 1)[-1] for topic in sc.blocks]
+    planes = [PlaneSignal(leaf if leaves.count(leaf) == 1 else topic, _track(topic, bl).blocks, 45.0, -45.0)
+              for leaf, (topic, bl) in zip(leaves, sc.blocks.items())]
     return SignalSet(planes, None, fn, clearance, str(path))

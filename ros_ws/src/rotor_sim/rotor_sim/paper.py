@@ -239,7 +239,12 @@ def reproduce(out: Path, duration: float | None = None, jobs: int | None = None,
     """Run everything, write figures, results.json and report.md into ``out``; return the results."""
     out.mkdir(parents=True, exist_ok=True)
     todo = plan(duration, with_convergence, with_readings)
-    cost = lambda j: (j.duration or resolve_run(j.case, j.bearing).duration) / (resolve_run(j.case, j.bearing).dt * j.dt_factor)
+    table = load_table()
+
+    def cost(j: Job) -> float:  # RK4 steps of a job
+        cfg = resolve_run(j.case, j.bearing, table=table)
+        return (j.duration or cfg.duration) / (cfg.dt * j.dt_factor)
+
     todo.sort(key=cost, reverse=True)  # longest first: both cores stay busy to the end
     t0 = time.perf_counter()
     results: dict[str, dict] = {}

@@ -91,6 +91,12 @@ RUN_SETTINGS: dict[str, ParamSpec] = {
 }
 
 
+#: Settings the simulator changes at run time that are not physical parameters.
+RUNTIME_SETTINGS: dict[str, ParamSpec] = {
+    "speed_ramp_rate": ParamSpec("Hz/s", "rate of runtime speed changes", _non_negative, ">= 0"),
+}
+
+
 def check_value(name: str, value: Any, specs: Mapping[str, ParamSpec] | None = None) -> float:
     """Convert ``value`` to float and check it against the range of ``name``.
 

@@ -16,10 +16,6 @@ from .spectrum import hann
 MAX_POINTS = 8000  # per line: enough for the eye, cheap to draw
 
 
-def _thin(n: int) -> slice:
-    return slice(None, None, max(1, n // MAX_POINTS))
-
-
 def _envelope(t: np.ndarray, x: np.ndarray):
     """Min/max of ``x`` per bin of samples: a thinned waveform without aliasing."""
     k = max(1, len(x) // (MAX_POINTS // 2))

@@ -101,20 +101,16 @@ def load_signals(path: str | Path) -> SignalSet:
 
 def clean_json(v: Any) -> Any:
     """``v`` with every non-finite float replaced by None (JSON has no NaN)."""
-    return _clean(v)
-
-
-def _clean(v: Any) -> Any:
     if isinstance(v, float):
         return v if math.isfinite(v) else None
     if isinstance(v, (np.floating,)):
-        return _clean(float(v))
+        return clean_json(float(v))
     if isinstance(v, (np.bool_,)):
         return bool(v)
     if isinstance(v, dict):
-        return {k: _clean(x) for k, x in v.items()}
+        return {k: clean_json(x) for k, x in v.items()}
     if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
+        return [clean_json(x) for x in v]
     return v
 
 
@@ -149,4 +145,4 @@ def analyze(signals: SignalSet, cfg: AnalysisConfig, start: float = 0.0) -> dict
             "events": events,
             "windows": windows,
         }
-    return _clean(out)
+    return clean_json(out)

@@ -11,7 +11,6 @@ import math
 import time
 from collections import deque
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.node import Node
 from rclpy.task import Future
@@ -23,7 +22,7 @@ from . import ros_common as rc
 from .blocks import FRAMES
 from .cases import load_table, resolve_run
 from .errors import ParameterError
-from .params import PARAMETERS, BearingModel, check_value
+from .params import PARAMETERS, RUNTIME_SETTINGS, BearingModel, check_value
 from .probe import ProbeConfig
 from .simulation import RotorSimulation, steps_per_sample
 from .stream import PLANES, RigStream, block_size
@@ -99,7 +98,7 @@ class SimulatorNode(Node):
             sample_rate = 1.0 / (stride * cfg.dt)
             n_block = block_size(sample_rate, self.params.value("publish_rate"))
             self._time_scale = self._check_time_scale(self.params.value("time_scale"))
-            self._ramp_rate = check_value("speed_ramp_rate", self.params.value("speed_ramp_rate"), _RAMP_SPEC)
+            self._ramp_rate = check_value("speed_ramp_rate", self.params.value("speed_ramp_rate"), RUNTIME_SETTINGS)
             duration = self.params.value("duration")
             if duration < 0 or not math.isfinite(duration):
                 raise ParameterError("duration", f"{duration:g} s is out of range: must be >= 0")
@@ -168,7 +167,7 @@ class SimulatorNode(Node):
             if "time_scale" in changes:
                 self._check_time_scale(changes["time_scale"])
             if "speed_ramp_rate" in changes:
-                check_value("speed_ramp_rate", changes["speed_ramp_rate"], _RAMP_SPEC)
+                check_value("speed_ramp_rate", changes["speed_ramp_rate"], RUNTIME_SETTINGS)
             if any(n.startswith("probe.") for n in changes):
                 self._probe_config(changes)
         except ParameterError as exc:
@@ -276,7 +275,6 @@ class SimulatorNode(Node):
         self._rtf_window.append((now, block.end_ns))
         while len(self._rtf_window) > 2 and now - self._rtf_window[0][0] > 2.0:
             self._rtf_window.popleft()
-        self._last_block = block
         if block.error is not None:
             if not self._error_reported:
                 self._error_reported = True
@@ -326,15 +324,12 @@ class SimulatorNode(Node):
             "blocks_published": self.stream.blocks_emitted,
         }
         if err is not None:
-            values["error_time_s"] = err.time + self.stream._offset_ns * 1e-9
+            values["error_time_s"] = self.stream.stream_time(err.time)
             values["error_eccentricity_ratio"] = err.eccentricity
         arr = DiagnosticArray()
         arr.header.stamp = rc.time_msg(self.stream.time_ns)
         arr.status = [rc.diagnostic(f"{self.get_name()}: rotor model", self.get_fully_qualified_name(), level, msg, values)]
         self.pub_diag.publish(arr)
-
-
-_RAMP_SPEC = {"speed_ramp_rate": PARAMETERS["speed"].__class__("Hz/s", "speed ramp rate", lambda v: v >= 0, ">= 0")}
 
 
 def main(args=None) -> None:

@@ -20,13 +20,16 @@ import numpy as np
 
 from .blocks import ProbeBlock, wrap_phase
 from .errors import ParameterError, SimulationError
+from .model import STATE_NAMES
 from .probe import ProbeConfig, ProbePair
 from .simulation import RotorSimulation, Samples, whole_ratio
 
 log = logging.getLogger(__name__)
 
 PLANES = ("disc", "journal")
-_PLANE_COLUMNS = {"disc": ("xc", "yc"), "journal": ("xj", "yj")}
+#: State columns (x, y) each probe plane looks at.
+_PLANE_COLUMNS = {plane: tuple(STATE_NAMES.index(n) for n in names)
+                  for plane, names in {"disc": ("xc", "yc"), "journal": ("xj", "yj")}.items()}
 
 
 def block_size(sample_rate: float, publish_rate: float) -> int:
@@ -127,6 +130,10 @@ class RigStream:
         """Stream time the simulation has reached, s."""
         return self.time_ns * 1e-9
 
+    def stream_time(self, model_time: float) -> float:
+        """Stream time (s) of a time of the current model run (the model restarts at 0 after a reset)."""
+        return self._offset_ns * 1e-9 + model_time
+
     def set_probe(self, config: ProbeConfig) -> None:
         for p in self.probes.values():
             p.set_config(config)
@@ -167,14 +174,13 @@ class RigStream:
         t_rel = t - t[0]
         phase = wrap_phase(theta)
         planes = {}
-        cols = {"xc": 0, "yc": 2, "xj": 4, "yj": 5}
         for plane in PLANES:
             cx, cy = _PLANE_COLUMNS[plane]
-            px, py = self.probes[plane].read(state[:, cols[cx]], state[:, cols[cy]], theta)
+            px, py = self.probes[plane].read(state[:, cx], state[:, cy], theta)
             planes[plane] = ProbeBlock(stamp_ns, t_rel, px, py, phase, plane)
         self.samples_emitted += t.size
         self.blocks_emitted += 1
-        xj, yj = state[-1, 4], state[-1, 5]
+        xj, yj = (state[-1, i] for i in _PLANE_COLUMNS["journal"])
         self._next_ns = self._offset_ns + self._ns(t[-1] + self.sample_period)
         return RigBlock(
             planes=planes,
