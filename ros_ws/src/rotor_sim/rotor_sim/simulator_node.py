@@ -12,6 +12,7 @@ import time
 from collections import deque
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
@@ -41,6 +42,8 @@ PROBE_PARAMS = {
 }
 #: Warn when the simulation lags the requested time by more than this many blocks.
 LAG_BLOCKS = 4
+#: When `duration` is reached, wait at most this long (s) for reliable subscribers to acknowledge.
+FINISH_ACK_TIMEOUT = 5.0
 #: At time_scale 0, work at most this long (s) per timer callback so services and parameters stay responsive.
 FAST_SLICE = 0.02
 
@@ -286,6 +289,12 @@ class SimulatorNode(Node):
     def _finish(self) -> None:
         if not self.done.done():
             self._publish_diagnostics()
+            # The node exits next, and a reliable writer's unacknowledged samples die with it: a
+            # subscriber matched late (at time_scale 0 a short run is over in milliseconds) would
+            # lose the tail of the run.  Wait, bounded, until reliable subscribers have it all.
+            for pub in (*self.pub_planes.values(), self.pub_shaft):
+                if pub.get_subscription_count() and not pub.wait_for_all_acked(Duration(seconds=FINISH_ACK_TIMEOUT)):
+                    self.get_logger().warning(f"{pub.topic_name}: not every subscriber acknowledged the last blocks")
             self.get_logger().info(f"duration {self.duration:g} s reached; {self.stream.blocks_emitted} blocks published")
             self.done.set_result(0)
 
