@@ -74,4 +74,29 @@ say "building the workspace"
         || { cat build.err >&2; exit 1; }
     rm -f build.err
 )
+
+# --- TypeScript bag reader for tests/test_ts_reader.py (Foxglove/Lichtblick's MCAP stack) ---
+# `npm ci` from the committed package-lock.json, only when node_modules is missing or the
+# lock file changed (stamp inside node_modules, so deleting node_modules re-installs).
+ts_dir="$ROOT/tests/ts_reader"
+if [ -f "$ts_dir/package-lock.json" ]; then
+    ts_stamp="$ts_dir/node_modules/.rotor_sim-lock"
+    ts_want="$(sha256sum "$ts_dir/package-lock.json" | cut -d' ' -f1)"
+    if [ ! -d "$ts_dir/node_modules" ] || [ "$(cat "$ts_stamp" 2>/dev/null || true)" != "$ts_want" ]; then
+        if ! command -v npm >/dev/null 2>&1 || ! command -v node >/dev/null 2>&1; then
+            say "node and npm are needed for tests/test_ts_reader.py: install Node.js >= 20 (apt-get install nodejs npm)"; exit 1
+        fi
+        if ! node -e 'process.exit(Number(process.versions.node.split(".")[0]) >= 20 ? 0 : 1)'; then
+            say "Node.js >= 20 is needed for tests/test_ts_reader.py (found $(node --version))"; exit 1
+        fi
+        say "installing the TypeScript bag reader (npm ci in tests/ts_reader)"
+        if ! (cd "$ts_dir" && npm ci --silent --no-audit --no-fund) >"$ts_dir/npm.log" 2>&1; then
+            cat "$ts_dir/npm.log" >&2
+            say "npm ci failed in $ts_dir (log: $ts_dir/npm.log)"; exit 1
+        fi
+        rm -f "$ts_dir/npm.log"
+        echo "$ts_want" > "$ts_stamp"
+    fi
+fi
+# --- end TypeScript bag reader ---
 say "done; enter the environment with: source scripts/env.sh"

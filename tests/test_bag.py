@@ -9,11 +9,12 @@ import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from mcap.reader import make_reader
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
+from sensor_msgs.msg import PointCloud2
 from rosbags.highlevel import AnyReader
 
 from rotor_sim import bag
-from rotor_sim import ros_common as rc
+from rotor_sim.nodes import ros_common as rc
 from rotor_sim.blocks import ProbeBlock
 
 PERIOD = 1e-4
@@ -106,7 +107,7 @@ def test_truncated_file_is_read_up_to_the_last_chunk_and_repaired(tmp_path, cli)
     msgs = list(bag.iter_messages(cut))
     probes = [m for m in msgs if m.topic == "/rig/probes/disc"]
     assert 30 < len(probes) < 80
-    stamps = [bag.decode_probe_block(m.data).stamp_ns for m in probes]
+    stamps = [rc.block_from_msg(deserialize_message(m.data, PointCloud2)).stamp_ns for m in probes]
     assert stamps == [k * N * 100_000 for k in range(len(probes))]  # a clean prefix, nothing garbled
     r = cli("bag", "repair", str(cut), "--out", str(tmp_path / "fixed"))
     assert r.returncode == 0, r.stderr
@@ -155,5 +156,5 @@ except BagError as e:
     assert "ERR" in r.stdout and "disk full" in r.stdout and "repair" in r.stdout, r.stdout + r.stderr
     msgs = list(bag.iter_messages(tmp_path / "full"))
     assert len(msgs) > 5
-    stamps = [bag.decode_probe_block(m.data).stamp_ns for m in msgs if m.topic.endswith("disc")]
+    stamps = [rc.block_from_msg(deserialize_message(m.data, PointCloud2)).stamp_ns for m in msgs if m.topic.endswith("disc")]
     assert stamps == sorted(stamps)

@@ -8,7 +8,8 @@ from pathlib import Path
 import rotor_sim
 
 PKG = Path(rotor_sim.__file__).resolve().parent
-CORE = sorted(p for p in PKG.glob("*.py") if not p.name.endswith("_node.py") and p.name != "ros_common.py")
+#: The core is every module outside rotor_sim/nodes/ (the ROS adapters live there, nowhere else).
+CORE = sorted(PKG.glob("*.py"))
 
 BLOCKER = """
 import sys, importlib.abc
@@ -18,6 +19,23 @@ class Block(importlib.abc.MetaPathFinder):
             raise ImportError('blocked for the test: ' + name)
 sys.meta_path.insert(0, Block())
 """
+
+
+def test_nodes_are_the_only_ros_modules():
+    ros_users = set()
+    for path in PKG.rglob("*.py"):
+        if any(_imports(path, prefix) for prefix in ("rclpy", "sensor_msgs", "std_msgs", "diagnostic_msgs")):
+            ros_users.add(path.parent.name)
+    assert ros_users == {"nodes"}
+
+
+def _imports(path, prefix):
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import) and any(a.name.startswith(prefix) for a in node.names):
+            return True
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith(prefix):
+            return True
+    return False
 
 
 def test_no_core_module_imports_rclpy():

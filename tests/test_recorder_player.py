@@ -9,6 +9,7 @@ from rclpy.serialization import deserialize_message
 from rosbags.highlevel import AnyReader
 from std_msgs.msg import String
 
+from mcap_bytes import verify_bag
 from rosgraph import NodeProcess, spin_until
 from rotor_sim import bag
 
@@ -94,8 +95,10 @@ def test_sigkill_leaves_a_readable_bag_and_repair_completes_it(ros_node, tmp_pat
         rec.stop()
     assert not (out / "metadata.yaml").exists()  # it never finished
     r = cli("bag", "info", str(out))
-    assert r.returncode == 0, r.stderr
+    assert r.returncode == 1, r.stderr  # a damaged bag: reported, and the readable part summarised
+    assert "unfinished" in r.stderr and "Traceback" not in r.stderr
     info = json.loads(r.stdout)
+    assert not info["integrity"]["ok"] and not info["integrity"]["files"][0]["complete"]
     n = info["topics"][f"{ns}/probes/disc"]["count"]
     assert n > 10
     assert info["probe_streams"][f"{ns}/probes/disc"]["gaps"] == []
@@ -103,6 +106,7 @@ def test_sigkill_leaves_a_readable_bag_and_repair_completes_it(ros_node, tmp_pat
     assert r.returncode == 0, r.stderr
     with AnyReader([tmp_path / "fixed"]) as rd:
         assert sum(1 for c, _, _ in rd.messages() if c.topic == f"{ns}/probes/disc") == n
+    assert verify_bag(tmp_path / "fixed") == []  # index, statistics and metadata.yaml match the bytes
 
 
 def test_recorder_refuses_a_non_empty_output(tmp_path):

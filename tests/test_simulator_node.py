@@ -19,7 +19,7 @@ from std_srvs.srv import Trigger
 from rosgraph import NodeProcess, call, spin_until
 from rotor_sim.output import read_samples
 from rotor_sim.probe import probes_to_xy
-from rotor_sim.ros_common import block_from_msg
+from rotor_sim.nodes.ros_common import block_from_msg
 
 NS_COUNTER = iter(range(1000))
 

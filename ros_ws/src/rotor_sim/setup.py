@@ -26,11 +26,11 @@ setup(
     entry_points={
         "console_scripts": [
             "rotor_sim = rotor_sim.cli:console_main",
-            "simulator = rotor_sim.simulator_node:main",
-            "analyzer = rotor_sim.analyzer_node:main",
-            "recorder = rotor_sim.recorder_node:main",
-            "player = rotor_sim.player_node:main",
-            "rig = rotor_sim.rig:main",
+            "simulator = rotor_sim.nodes.entry:simulator",
+            "analyzer = rotor_sim.nodes.entry:analyzer",
+            "recorder = rotor_sim.nodes.entry:recorder",
+            "player = rotor_sim.nodes.entry:player",
+            "rig = rotor_sim.nodes.entry:rig",
         ],
     },
 )

@@ -32,6 +32,10 @@ POINT_DTYPE = np.dtype([(name, "<f8") for name in FIELD_NAMES])
 POINT_STEP = POINT_DTYPE.itemsize
 #: PointField datatype code of FLOAT64 (sensor_msgs/PointField).
 FLOAT64 = 8
+#: Largest block a reader accepts (samples): 10 s at 100 kHz; anything larger is a malformed message.
+MAX_BLOCK_SAMPLES = 1_000_000
+#: Largest point accepted, bytes (our points are 32 bytes; room for extra fields).
+MAX_POINT_STEP = 4096
 #: Frame ids naming the probe planes.
 FRAMES = {"disc": "rotor_sim/disc_probes", "journal": "rotor_sim/journal_probes"}
 
@@ -105,13 +109,24 @@ def unpack(data: bytes | bytearray | memoryview, fields: list[tuple[str, int, in
         raise BlockFormatError(f"probe block lacks fields {missing}")
     if any(by_name[n][1] != FLOAT64 for n in FIELD_NAMES):
         raise BlockFormatError("probe block fields must be FLOAT64")
+    offsets = [by_name[n][0] for n in FIELD_NAMES]
+    if not 0 < point_step <= MAX_POINT_STEP:
+        raise BlockFormatError(f"probe block point_step {point_step} is out of range (1 to {MAX_POINT_STEP})")
+    if any(not 0 <= off <= point_step - 8 for off in offsets):
+        raise BlockFormatError(f"probe block field offsets {offsets} do not fit in point_step {point_step}")
+    if len(set(offsets)) != len(offsets):
+        raise BlockFormatError(f"probe block fields overlap (offsets {offsets})")
+    if width < 0 or height < 0:
+        raise BlockFormatError(f"probe block width {width} and height {height} must be >= 0")
     n = width * height
+    if n > MAX_BLOCK_SAMPLES:
+        raise BlockFormatError(f"probe block of {n} samples is larger than the limit {MAX_BLOCK_SAMPLES}")
     buf = memoryview(data).cast("B") if not isinstance(data, (bytes, bytearray)) else data
     if len(buf) < n * point_step:
         raise BlockFormatError(f"probe block holds {len(buf)} bytes, expected {n * point_step}")
     order = ">" if is_bigendian else "<"
     dtype = np.dtype({"names": list(FIELD_NAMES), "formats": [order + "f8"] * 4,
-                      "offsets": [by_name[n][0] for n in FIELD_NAMES], "itemsize": point_step})
+                      "offsets": offsets, "itemsize": point_step})
     return np.frombuffer(buf, dtype=dtype, count=n)
 
 

@@ -121,12 +121,18 @@ def cmd_paper(args: argparse.Namespace) -> int:
 
 
 def cmd_bag_info(args: argparse.Namespace) -> int:
+    """Print the bag's summary and integrity report; exit 1 when the bag is not intact."""
     import json
 
     from . import bag
     from .report import clean_json
 
-    print(json.dumps(clean_json(bag.info(args.bag)), indent=1, allow_nan=False, default=str))
+    rep = bag.info(args.bag)
+    print(json.dumps(clean_json(rep), indent=1, allow_nan=False, default=str))
+    if not rep["integrity"]["ok"]:
+        print(f"bag info: {args.bag} is damaged: " + "; ".join(rep["integrity"]["problems"][:5])
+              + f"; 'python -m rotor_sim bag repair {args.bag}' copies what is readable", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -137,7 +143,7 @@ def cmd_bag_repair(args: argparse.Namespace) -> int:
     from . import bag
 
     src = Path(args.bag)
-    out = Path(args.out) if args.out else src.with_name(src.stem + "-repaired")
+    out = Path(args.out) if args.out else bag.default_repair_path(src)
     print(json.dumps(bag.repair(src, out), indent=1))
     return 0
 

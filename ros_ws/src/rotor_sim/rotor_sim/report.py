@@ -94,9 +94,52 @@ def load_signals(path: str | Path) -> SignalSet:
         raise InputError(f"{p}: no such file or directory")
     if p.suffix.lower() == ".npz":
         return _npz(p)
-    from . import bag  # bags: a directory or a .mcap file
+    return bag_signals(p)
 
-    return bag.signals_for_analysis(p)
+
+def bag_signals(path: Path) -> SignalSet:
+    """The probe planes of a bag (one pass over it).
+
+    The natural frequency and clearance come from the simulator's
+    ``/diagnostics`` in the bag (its case number), when recorded.  Planes are
+    named by the topic's last part (``journal``), or by the whole topic when
+    two namespaces share one.
+    """
+    from .bag_reader import BagReader
+    from .cases import resolve_run
+    from .errors import ParameterError
+    from .msgdecode import MessageDecodeError
+    from .probe_tracks import ProbeCollector
+
+    probes = ProbeCollector()
+    case = None
+    for m in BagReader(path).messages():
+        if probes.offer(m) or case is not None or m.type != "diagnostic_msgs/msg/DiagnosticArray":
+            continue
+        try:
+            statuses = probes.decoder.diagnostics(m.data, m.schema)
+        except MessageDecodeError:
+            continue
+        for st in statuses:
+            c = st["values"].get("case")
+            if st["name"].endswith("rotor model") and c and c.isdigit():
+                case = (int(c), st["values"].get("bearing", "uncavitated"))
+                break
+    tracks = {topic: b.track() for topic, b in probes.builders.items()}
+    if not any(tr.blocks for tr in tracks.values()):
+        raise InputError(f"{path}: no readable probe blocks (.../probes/<plane>, sensor_msgs/msg/PointCloud2) "
+                         "in the bag")
+    fn = clearance = None
+    if case is not None:
+        try:
+            p = resolve_run(case[0], case[1], {}).params
+            fn, clearance = p.natural_frequency, p.clearance
+        except ParameterError:
+            pass
+    leaves = [topic.rsplit("/", 1)[-1] for topic in tracks]
+    planes = [PlaneSignal(leaf if leaves.count(leaf) == 1 else topic, tr.blocks, 45.0, -45.0)
+              for leaf, (topic, tr) in zip(leaves, tracks.items()) if tr.blocks]
+    return SignalSet(planes, None, fn, clearance, str(path))
 
 
 def clean_json(v: Any) -> Any:

@@ -13,16 +13,16 @@ import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64, String
 
 from . import ros_common as rc
-from .analysis import AnalysisConfig, PlaneAnalyzer, StreamEvent, WindowReport
-from .blocks import BlockFormatError, FRAMES
-from .cases import resolve_run
-from .errors import ParameterError
+from .base import RotorSimNode, StartupError, run_node
+from ..analysis import AnalysisConfig, PlaneAnalyzer, StreamEvent, WindowReport
+from ..blocks import BlockFormatError, FRAMES
+from ..cases import resolve_run
+from ..errors import ParameterError
 
 SPECTRUM_FIELDS = ("frequency", "forward", "backward", "x_power", "y_power")
 #: Scalar features published as std_msgs/Float64 on analysis/<plane>/<name>.
@@ -33,13 +33,13 @@ EVENT_HOLD = 2.0  # s of wall time a stream fault stays visible in /diagnostics
 _LEVELS = {0: DiagnosticStatus.OK, 1: DiagnosticStatus.WARN, 2: DiagnosticStatus.ERROR}
 
 
-class AnalyzerNode(Node):
+class AnalyzerNode(RotorSimNode):
     """Subscribes to probes/<plane>, publishes analysis/<plane>/* and /diagnostics."""
 
     NODE_NAME = "analyzer"
 
     def __init__(self) -> None:
-        super().__init__(self.NODE_NAME)
+        super().__init__()
         d = AnalysisConfig()
         self.params = rc.ParameterSet(self)
         self.params.declare([
@@ -87,7 +87,7 @@ class AnalyzerNode(Node):
             if not self.stale_timeout > 0:
                 raise ParameterError("stale_timeout", f"{self.stale_timeout:g} s is out of range: must be > 0")
         except ParameterError as exc:
-            raise rc.StartupError(str(exc)) from None
+            raise StartupError(str(exc)) from None
         self.cfg = cfg
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=rc.PROBE_QOS.depth,
                          reliability=ReliabilityPolicy.BEST_EFFORT if v("best_effort") else ReliabilityPolicy.RELIABLE)
@@ -108,6 +108,7 @@ class AnalyzerNode(Node):
 
     # -- input ------------------------------------------------------------------------
     def _on_block(self, plane: str, msg: PointCloud2) -> None:
+        self.activity += 1
         st = self.planes[plane]
         st.last_rx = time.monotonic()
         st.received = True
@@ -204,8 +205,8 @@ class _PlaneState:
     logged_state: object = None
 
 
-def main(args=None) -> None:
-    rc.run_node(AnalyzerNode, args)
+def main(args=None, stop=None) -> None:
+    run_node(AnalyzerNode, args, stop)
 
 
 if __name__ == "__main__":

@@ -9,20 +9,18 @@ from __future__ import annotations
 
 import time
 
-from rclpy.node import Node
-from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 
 from . import ros_common as rc
-from .bag import BagError, iter_messages, topics_of
+from .base import RotorSimNode, StartupError, run_node
+from ..bag import BagError, iter_messages, topics_of
 
 
-class PlayerNode(Node):
+class PlayerNode(RotorSimNode):
     NODE_NAME = "player"
 
     def __init__(self) -> None:
-        super().__init__(self.NODE_NAME)
-        self.done = Future()
+        super().__init__()
         self.params = rc.ParameterSet(self)
         self.params.declare([
             rc.ParamDef("bag", "", "bag directory or .mcap file to play"),
@@ -39,19 +37,19 @@ class PlayerNode(Node):
         self.rate = v("rate")
         self.offset_ns = int(v("start_offset") * 1e9)
         if not self.path:
-            raise rc.StartupError("bag: required (-p bag:=PATH)")
+            raise StartupError("bag: required (-p bag:=PATH)")
         if not self.rate > 0 or v("start_offset") < 0 or v("delay") < 0 or not v("clock_rate") > 0:
-            raise rc.StartupError("rate and clock_rate must be > 0, start_offset and delay >= 0")
+            raise StartupError("rate and clock_rate must be > 0, start_offset and delay >= 0")
         try:
             topics = topics_of(self.path)
         except BagError as exc:
-            raise rc.StartupError(str(exc)) from None
+            raise StartupError(str(exc)) from None
         wanted = [t for t in v("topics") if t]
         self.clock = v("clock")
         if wanted:
             missing = [t for t in wanted if t not in topics]
             if missing:
-                raise rc.StartupError(f"topics: {missing} not in the bag; it has {sorted(topics)}")
+                raise StartupError(f"topics: {missing} not in the bag; it has {sorted(topics)}")
             topics = {k: topics[k] for k in wanted}
         if self.clock:
             topics.pop("/clock", None)
@@ -117,8 +115,8 @@ class PlayerNode(Node):
             self._next = None
 
 
-def main(args=None) -> None:
-    rc.run_node(PlayerNode, args)
+def main(args=None, stop=None) -> None:
+    run_node(PlayerNode, args, stop)
 
 
 if __name__ == "__main__":

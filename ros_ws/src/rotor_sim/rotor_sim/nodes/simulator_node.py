@@ -13,20 +13,19 @@ from collections import deque
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.duration import Duration
-from rclpy.node import Node
-from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, PointCloud2
 from std_srvs.srv import Trigger
 
 from . import ros_common as rc
-from .blocks import FRAMES
-from .cases import load_table, resolve_run
-from .errors import ParameterError
-from .params import PARAMETERS, RUNTIME_SETTINGS, BearingModel, check_value
-from .probe import ProbeConfig
-from .simulation import RotorSimulation, steps_per_sample
-from .stream import PLANES, RigStream, block_size
+from .base import RotorSimNode, StartupError, run_node
+from ..blocks import FRAMES
+from ..cases import load_table, resolve_run
+from ..errors import ParameterError
+from ..params import PARAMETERS, RUNTIME_SETTINGS, BearingModel, check_value
+from ..probe import ProbeConfig
+from ..simulation import RotorSimulation, steps_per_sample
+from ..stream import PLANES, RigStream, block_size
 
 #: Physical parameters that may change while the rig runs (the rest are read-only).
 RUNTIME_PHYSICAL = ("speed", "unbalance", "viscosity", "supply_pressure")
@@ -44,18 +43,20 @@ PROBE_PARAMS = {
 LAG_BLOCKS = 4
 #: When `duration` is reached, wait at most this long (s) for reliable subscribers to acknowledge.
 FINISH_ACK_TIMEOUT = 5.0
+#: On a stop signal, wait at most this long (s) for reliable subscribers to acknowledge (Fast DDS
+#: acknowledges on its heartbeat, every 3 s by default).
+STOP_ACK_TIMEOUT = 4.0
 #: At time_scale 0, work at most this long (s) per timer callback so services and parameters stay responsive.
 FAST_SLICE = 0.02
 
 
-class SimulatorNode(Node):
+class SimulatorNode(RotorSimNode):
     """Integrates the rotor model and publishes probe blocks, shaft state, /clock and /diagnostics."""
 
     NODE_NAME = "simulator"
 
     def __init__(self) -> None:
-        super().__init__(self.NODE_NAME)
-        self.done = Future()
+        super().__init__()
         self.params = rc.ParameterSet(self)
         self.params.declare([
             rc.ParamDef("case", 2, "Table 1 case of the seed paper", constraints="1 to 5"),
@@ -67,7 +68,7 @@ class SimulatorNode(Node):
             bearing = BearingModel.parse(self.params.value("bearing"))
             base = resolve_run(case, bearing, {}, table=table)
         except ParameterError as exc:
-            raise rc.StartupError(str(exc)) from None
+            raise StartupError(str(exc)) from None
         defs = [
             rc.ParamDef("dt", 0.0, "RK4 step, s; 0 = the Table's step for the case and model", constraints=">= 0"),
             rc.ParamDef("sample_rate", 0.0, "probe sample rate, Hz; 0 = 1/dt; 1/(n dt) for whole n", constraints=">= 0"),
@@ -110,7 +111,7 @@ class SimulatorNode(Node):
             if self._wait_for < 0:
                 raise ParameterError("wait_for_subscribers", f"{self._wait_for} is out of range: must be >= 0")
         except ParameterError as exc:
-            raise rc.StartupError(str(exc)) from None
+            raise StartupError(str(exc)) from None
 
         self.cfg = cfg
         self.sample_rate = sample_rate
@@ -258,7 +259,7 @@ class SimulatorNode(Node):
         if self.duration and self.stream.time >= self.duration - 1e-12:
             self._finish()
             return False
-        if not self.context.ok():  # shutting down (SIGINT/SIGTERM)
+        if self.stop is not None and self.stop.requested:  # SIGINT/SIGTERM: stop between blocks
             return False
         block = self.stream.next_block()
         if block is None:
@@ -272,6 +273,7 @@ class SimulatorNode(Node):
         js.position = [block.theta]
         js.velocity = [block.omega]
         self.pub_shaft.publish(js)
+        self.activity += 1
         if self.pub_clock is not None:
             self.pub_clock.publish(Clock(clock=rc.time_msg(block.end_ns)))
         now = time.monotonic()
@@ -292,11 +294,24 @@ class SimulatorNode(Node):
             # The node exits next, and a reliable writer's unacknowledged samples die with it: a
             # subscriber matched late (at time_scale 0 a short run is over in milliseconds) would
             # lose the tail of the run.  Wait, bounded, until reliable subscribers have it all.
-            for pub in (*self.pub_planes.values(), self.pub_shaft):
-                if pub.get_subscription_count() and not pub.wait_for_all_acked(Duration(seconds=FINISH_ACK_TIMEOUT)):
-                    self.get_logger().warning(f"{pub.topic_name}: not every subscriber acknowledged the last blocks")
+            self._wait_acknowledged(FINISH_ACK_TIMEOUT)
             self.get_logger().info(f"duration {self.duration:g} s reached; {self.stream.blocks_emitted} blocks published")
             self.done.set_result(0)
+
+    def _wait_acknowledged(self, timeout: float) -> None:
+        """Wait (bounded; a second stop signal skips it) until reliable subscribers have every block."""
+        end = time.monotonic() + timeout
+        for pub in (*self.pub_planes.values(), self.pub_shaft):
+            while pub.get_subscription_count() and not pub.wait_for_all_acked(Duration(seconds=0.1)):
+                if time.monotonic() > end or (self.stop is not None and self.stop.hurry):
+                    self.get_logger().warning(f"{pub.topic_name}: not every subscriber acknowledged the last blocks")
+                    return
+
+    def close(self) -> None:
+        if not self.done.done():  # stopped by a signal: let subscribers (a recorder) take the tail
+            self._wait_acknowledged(STOP_ACK_TIMEOUT)
+            self.get_logger().info(f"stopped at simulated time {self.stream.time:.6g} s; "
+                                   f"{self.stream.blocks_emitted} blocks published")
 
     # -- services and diagnostics -------------------------------------------------------------
     def _on_reset(self, request, response):
@@ -341,8 +356,8 @@ class SimulatorNode(Node):
         self.pub_diag.publish(arr)
 
 
-def main(args=None) -> None:
-    rc.run_node(SimulatorNode, args)
+def main(args=None, stop=None) -> None:
+    run_node(SimulatorNode, args, stop)
 
 
 if __name__ == "__main__":

@@ -13,27 +13,29 @@ import time
 from datetime import datetime
 from pathlib import Path
 
-import rclpy
-from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.task import Future
 
 from . import ros_common as rc
-from .bag import COMPRESSION, BagError, BagWriter, TopicInfo
+from .base import RotorSimNode, StartupError, run_node
+from ..bag import COMPRESSION, BagError, BagWriter, TopicInfo
 
 DEFAULT_TOPICS = ["probes/*", "shaft", "analysis/*", "/clock", "/diagnostics"]
+#: Left out by default: the analyzer's spectra (~4 MB/s) are recomputable from the probe streams.
+DEFAULT_EXCLUDE = ["analysis/*/spectrum"]
 
 
-class RecorderNode(Node):
+class RecorderNode(RotorSimNode):
     NODE_NAME = "recorder"
+    #: On a stop, keep writing what DDS already delivered for up to this long (s).
+    DRAIN_SECONDS = 3.0
 
     def __init__(self) -> None:
-        super().__init__(self.NODE_NAME)
-        self.done = Future()
+        super().__init__()
         self.params = rc.ParameterSet(self)
         self.params.declare([
             rc.ParamDef("output", "", "bag directory; '' = ./rotor_sim_<date>_<time>; must not exist or be empty"),
             rc.ParamDef("topics", DEFAULT_TOPICS, "topic names or glob patterns; relative ones are in the node's namespace"),
+            rc.ParamDef("exclude", DEFAULT_EXCLUDE, "topics or patterns not to record (as topics); [''] = none"),
             rc.ParamDef("compression", "zstd", "chunk compression: zstd, lz4 or none"),
             rc.ParamDef("max_file_size", 0, "split: start a new .mcap file after this many bytes; 0 = never"),
             rc.ParamDef("max_file_duration", 0.0, "split: start a new .mcap file after this many seconds; 0 = never"),
@@ -42,18 +44,25 @@ class RecorderNode(Node):
         v = self.params.value
         out = v("output") or f"rotor_sim_{datetime.now().strftime('%Y%m%d_%H%M%S')}"
         if v("compression") not in COMPRESSION:
-            raise rc.StartupError(f"compression: unknown {v('compression')!r}; allowed: {', '.join(COMPRESSION)}")
+            raise StartupError(f"compression: unknown {v('compression')!r}; allowed: {', '.join(COMPRESSION)}")
         if v("max_file_size") < 0 or v("max_file_duration") < 0 or v("chunk_size") < 1:
-            raise rc.StartupError("max_file_size, max_file_duration must be >= 0 and chunk_size >= 1")
+            raise StartupError("max_file_size, max_file_duration must be >= 0 and chunk_size >= 1")
         try:
             self.writer = BagWriter(out, v("compression"), v("max_file_size"), v("max_file_duration"), v("chunk_size"))
         except BagError as exc:
-            raise rc.StartupError(str(exc)) from None
+            raise StartupError(str(exc)) from None
         ns = self.get_namespace().rstrip("/")
-        self.patterns = [p if p.startswith("/") else f"{ns}/{p}" for p in v("topics")]
+        absolute = lambda pats: [p if p.startswith("/") else f"{ns}/{p}" for p in pats if p]  # noqa: E731
+        self.patterns = absolute(v("topics"))
+        self.excluded = absolute(v("exclude"))
+        if not self.patterns:
+            raise StartupError("topics: at least one topic or pattern is needed, e.g. ['probes/*']")
         self.subs: dict[str, object] = {}
-        self.create_timer(0.5, self._discover)
-        self.create_timer(1.0, self._flush)
+        # housekeeping on wall time: with use_sim_time a /clock-driven timer would wait for the very
+        # recording it is meant to start (deadlock with a simulator that waits for subscribers)
+        wall = rc.steady_clock()
+        self.create_timer(0.5, self._discover, clock=wall)
+        self.create_timer(1.0, self._flush, clock=wall)
         self._discover()
         self.get_logger().info(f"recording to {Path(out).resolve()} ({', '.join(self.patterns)})")
 
@@ -61,7 +70,8 @@ class RecorderNode(Node):
         if self.writer.failed is not None:
             return
         for name, types in self.get_topic_names_and_types():
-            if name in self.subs or not any(fnmatch.fnmatchcase(name, p) for p in self.patterns) or len(types) != 1:
+            if (name in self.subs or len(types) != 1 or not any(fnmatch.fnmatchcase(name, p) for p in self.patterns)
+                    or any(fnmatch.fnmatchcase(name, p) for p in self.excluded)):
                 continue
             infos = self.get_publishers_info_by_topic(name)
             if not infos:
@@ -85,6 +95,7 @@ class RecorderNode(Node):
     def _on_msg(self, topic: str, data: bytes) -> None:
         if self.writer.failed is not None:
             return
+        self.activity += 1
         now = self.get_clock().now().nanoseconds  # simulated time when use_sim_time is true
         try:
             self.writer.write(topic, data, now if now > 0 else time.time_ns())
@@ -107,8 +118,7 @@ class RecorderNode(Node):
             self.done.set_result(1)
 
     def close(self) -> None:
-        # runs after shutdown: a plain logger, the node's one can no longer publish to /rosout
-        logger = rclpy.logging.get_logger(self.NODE_NAME)
+        logger = self.get_logger()
         try:
             path = self.writer.close()
             total = sum(self.writer.counts.values())
@@ -117,8 +127,8 @@ class RecorderNode(Node):
             logger.error(str(exc))
 
 
-def main(args=None) -> None:
-    rc.run_node(RecorderNode, args)
+def main(args=None, stop=None) -> None:
+    run_node(RecorderNode, args, stop)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,5 @@
-"""Pieces every rotor_sim node shares: the only module besides ``*_node.py`` that imports rclpy.
+"""Conversions and declarations every rotor_sim node shares.
 
-* :func:`run_node`: the Jazzy ``main()`` (spin, clean shutdown on SIGINT and
-  SIGTERM, one log line and exit code 2 for bad start-up parameters).
 * :class:`ParameterSet`: declare parameters once, with descriptors that carry
   the unit and range, and read them back as plain Python values.
 * Conversions between core objects and messages: probe blocks
@@ -12,22 +10,21 @@
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable
+from typing import Any, Iterable
 
 import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2, PointField
 
-from . import blocks
-from .errors import ParameterError, RotorSimError
+from .. import blocks
+from ..errors import ParameterError
+from .base import StartupError
 
 #: Probe blocks: reliable (a best-effort subscriber matches too), deep enough
 #: for several seconds of blocks so a recorder that stalls briefly loses nothing.
@@ -43,7 +40,7 @@ CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=Re
 
 def qos_to_dict(q) -> dict:
     """An rclpy QoSProfile in rosbag2's v9 ``offered_qos_profiles`` form."""
-    from .bag import qos_dict
+    from ..bag_writer import qos_dict
 
     d = qos_dict(reliability=q.reliability.name.lower(), durability=q.durability.name.lower(),
                  history=q.history.name.lower(), depth=q.depth)
@@ -74,6 +71,13 @@ def qos_from_dict(d: dict) -> QoSProfile:
                       liveliness=enum(LivelinessPolicy, "liveliness", "automatic"))
 
 
+def steady_clock():
+    """A monotonic wall clock for housekeeping timers (unaffected by use_sim_time)."""
+    from rclpy.clock import Clock, ClockType
+
+    return Clock(clock_type=ClockType.STEADY_TIME)
+
+
 def message_class(type_name: str):
     """The Python class of ``pkg/msg/Name``."""
     import importlib
@@ -92,10 +96,6 @@ def quiet_publisher(node: Node, msg_type, topic: str, qos: QoSProfile):
     from rclpy.event_handler import PublisherEventCallbacks
 
     return node.create_publisher(msg_type, topic, qos, event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
-
-
-class StartupError(RotorSimError):
-    """The node cannot start (bad parameter); printed as one line, exit code 2."""
 
 
 # -- parameters ---------------------------------------------------------------
@@ -229,42 +229,3 @@ def diagnostic(name: str, hardware_id: str, level: int, message: str, values: di
             text = str(v)
         kv.append(KeyValue(key=k, value=text))
     return DiagnosticStatus(level=level if isinstance(level, bytes) else bytes([level]), name=name, message=message, hardware_id=hardware_id, values=kv)
-
-
-# -- main ---------------------------------------------------------------------------
-def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> None:
-    """Create the node and spin it until shutdown, the Jazzy way.
-
-    Exit code 0 on SIGINT/SIGTERM or when the node says it is done
-    (``node.done``, a Future, completes); 2 with one log line when it cannot
-    start.
-    """
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = factory()
-        done = getattr(node, "done", None)
-        if done is not None:
-            rclpy.spin_until_future_complete(node, done)
-            code = int(done.result() or 0) if done.done() else 0
-        else:
-            rclpy.spin(node)
-    except (StartupError, ParameterError) as exc:
-        rclpy.logging.get_logger(getattr(factory, "NODE_NAME", "rotor_sim")).fatal(f"cannot start: {exc}")
-        code = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception:
-        # A signal shuts the context down between two calls inside a callback
-        # (e.g. in the middle of a publish): that is a normal stop, not a crash.
-        if rclpy.ok():
-            raise
-    finally:
-        if node is not None:
-            close = getattr(node, "close", None)
-            if close is not None:
-                close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    sys.exit(code)

@@ -1,0 +1,316 @@
+"""Write rosbag2-compatible MCAP bags (no rclpy).
+
+A bag is a directory holding ``<name>_<i>.mcap`` files and ``metadata.yaml``,
+as ``ros2 bag record -s mcap`` makes on ROS 2 Jazzy: profile ``ros2``,
+message encoding ``cdr``, schema encoding ``ros2msg`` with the full
+dependency text, channel metadata ``offered_qos_profiles`` and
+``topic_type_hash``, chunk message indexes, a summary with statistics and the
+``rosbag2`` metadata record.
+
+The writer is a context manager that always finishes its files.  It is not
+itself protected against ``KeyboardInterrupt``: rotor_sim's processes never
+raise one (:mod:`rotor_sim.nodes.stop`); a program of one's own that writes
+bags should do the same, or mask signals around :meth:`BagWriter.close`.
+When a write fails (disk full), the bag is closed as far as the disk allows
+and ``metadata.yaml`` is written from what the files really hold, read back
+from their bytes.
+"""
+
+from __future__ import annotations
+
+import errno
+import io
+import logging
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import yaml
+from mcap.writer import CompressionType, Writer
+
+from . import __version__, msgdefs
+from .bag_reader import BagError, BagReader, TopicInfo
+
+log = logging.getLogger(__name__)
+
+COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+ROS_DISTRO = "jazzy"
+METADATA_VERSION = 9
+_FOREVER = {"sec": 2147483647, "nsec": 4294967295}
+
+
+# -- QoS as rosbag2 (metadata version 9) writes it ---------------------------------------
+def qos_dict(reliability: str = "reliable", durability: str = "volatile", history: str = "keep_last",
+             depth: int = 10) -> dict[str, Any]:
+    """One offered QoS profile in rosbag2's v9 YAML form."""
+    return {
+        "history": history, "depth": int(depth), "reliability": reliability, "durability": durability,
+        "deadline": dict(_FOREVER), "lifespan": dict(_FOREVER), "liveliness": "automatic",
+        "liveliness_lease_duration": dict(_FOREVER), "avoid_ros_namespace_conventions": False,
+    }
+
+
+def dump_qos(profiles: Sequence[dict]) -> str:
+    return yaml.safe_dump(list(profiles), default_flow_style=False, sort_keys=False).strip()
+
+
+def _type_hash(type_name: str) -> str:
+    try:
+        return msgdefs.type_hash(type_name)
+    except msgdefs.MessageDefinitionError:
+        return ""  # a type from elsewhere (repair of a foreign bag): rosbag2 accepts an empty hash
+
+
+@dataclass
+class _FileStats:
+    path: Path
+    start: int | None = None
+    end: int | None = None
+    count: int = 0
+    topic_counts: dict = field(default_factory=dict)
+
+
+class BagWriter:
+    """Writes a rosbag2 MCAP bag directory; a context manager that always finishes its files.
+
+    Parameters
+    ----------
+    directory : path
+        Bag directory; must not exist, or be empty.
+    compression : {"zstd", "lz4", "none"}
+        Chunk compression.
+    max_file_size : int
+        Start a new file when the current one reaches this many bytes (0 = never).
+    max_file_duration : float
+        Start a new file after this many seconds of log time (0 = never).
+    chunk_size : int
+        Uncompressed bytes per chunk; a file cut short keeps every completed chunk.
+    """
+
+    def __init__(self, directory: str | os.PathLike[str], compression: str = "zstd", max_file_size: int = 0,
+                 max_file_duration: float = 0.0, chunk_size: int = 1 << 20) -> None:
+        if compression not in COMPRESSION:
+            raise BagError(f"compression: unknown {compression!r}; allowed: {', '.join(COMPRESSION)}")
+        if max_file_size < 0 or max_file_duration < 0:
+            raise BagError("max_file_size and max_file_duration must be >= 0")
+        self.directory = Path(directory)
+        self._prepare_directory()
+        self.compression = compression
+        self.max_file_size = int(max_file_size)
+        self.max_file_duration_ns = int(max_file_duration * 1e9)
+        self.chunk_size = int(chunk_size)
+        self.topics: dict[str, TopicInfo] = {}
+        self.counts: dict[str, int] = {}
+        self.files: list[_FileStats] = []
+        self._writer: Writer | None = None
+        self._fh: io.BufferedWriter | None = None
+        self._channels: dict[str, int] = {}
+        self._seq = 0
+        self.failed: BagError | None = None
+        self.closed = False
+        self._open_file()
+
+    # -- files -------------------------------------------------------------------------------
+    def _prepare_directory(self) -> None:
+        d = self.directory
+        if d.exists():
+            if not d.is_dir():
+                raise BagError(f"output {d} exists and is not a directory; nothing written")
+            if any(d.iterdir()):
+                raise BagError(f"output directory {d} exists and is not empty; choose another (nothing overwritten)")
+        try:
+            d.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise BagError(f"cannot create output directory {d}: {exc.strerror}") from None
+        if not os.access(d, os.W_OK | os.X_OK):
+            raise BagError(f"no write permission in {d}")
+
+    def _open_file(self) -> None:
+        path = self.directory / f"{self.directory.name}_{len(self.files)}.mcap"
+        try:
+            self._fh = open(path, "xb")
+        except OSError as exc:
+            raise BagError(f"cannot create {path}: {exc.strerror}") from None
+        self._writer = Writer(self._fh, chunk_size=self.chunk_size, compression=COMPRESSION[self.compression])
+        self._writer.start(profile="ros2", library=f"rotor_sim {__version__} (mcap python)")
+        self._channels = {}
+        self._schemas: dict[str, int] = {}
+        self.files.append(_FileStats(path))
+        for t in self.topics.values():
+            self._register(t)
+
+    def _register(self, topic: TopicInfo) -> None:
+        assert self._writer is not None
+        if topic.type not in self._schemas:
+            self._schemas[topic.type] = self._writer.register_schema(
+                name=topic.type, encoding="ros2msg", data=(topic.schema or msgdefs.definition(topic.type)).encode())
+        self._channels[topic.name] = self._writer.register_channel(
+            topic=topic.name, message_encoding="cdr", schema_id=self._schemas[topic.type],
+            # as rosbag2 (Jazzy) writes: QoS profiles and the RIHS01 type hash
+            metadata={"offered_qos_profiles": dump_qos(topic.qos), "topic_type_hash": _type_hash(topic.type)})
+
+    def _finish_file(self) -> None:
+        if self._writer is None:
+            return
+        f = self.files[-1]
+        self._writer.add_metadata("rosbag2", {
+            "serialized_metadata": yaml.safe_dump(self._bag_info([f])["rosbag2_bagfile_information"], sort_keys=False),
+            "ros_distro": ROS_DISTRO,
+        })
+        self._writer.finish()
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
+        self._fh.close()
+        self._writer = None
+        self._fh = None
+
+    # -- writing --------------------------------------------------------------------------------
+    def add_topic(self, topic: TopicInfo) -> None:
+        """Declare a topic (once) before writing its messages."""
+        if topic.name in self.topics:
+            return
+        self.topics[topic.name] = topic
+        self.counts[topic.name] = 0
+        self._guard(lambda: self._register(topic))
+
+    def write(self, topic: str, data: bytes, log_time: int, publish_time: int | None = None) -> None:
+        """Append one serialized (CDR) message; times in ns.
+
+        Raises
+        ------
+        BagError
+            When the disk is full or the file cannot be written; the bag then
+            holds everything up to the last completed chunk.
+        """
+        if self.failed is not None:
+            raise self.failed
+        f = self.files[-1]
+        if f.count and (
+            (self.max_file_size and self._fh.tell() >= self.max_file_size)
+            or (self.max_file_duration_ns and log_time - f.start >= self.max_file_duration_ns)
+        ):
+            self._guard(self._finish_file)
+            self._guard(self._open_file)
+            f = self.files[-1]
+        ch = self._channels[topic]
+        self._seq += 1
+        self._guard(lambda: self._writer.add_message(ch, log_time=log_time, data=data,
+                                                    publish_time=publish_time if publish_time is not None else log_time,
+                                                    sequence=self._seq))
+        f.count += 1
+        f.topic_counts[topic] = f.topic_counts.get(topic, 0) + 1
+        f.start = log_time if f.start is None else min(f.start, log_time)
+        f.end = log_time if f.end is None else max(f.end, log_time)
+        self.counts[topic] += 1
+
+    def flush(self) -> None:
+        """Push completed chunks to the disk (a crash after this loses only the open chunk)."""
+        if self._fh is not None and self.failed is None:
+            self._guard(lambda: (self._fh.flush(), os.fsync(self._fh.fileno())))
+
+    def _guard(self, action) -> None:
+        try:
+            action()
+        except OSError as exc:
+            what = "disk full" if exc.errno in (errno.ENOSPC, errno.EFBIG, errno.EDQUOT) else exc.strerror
+            self.failed = BagError(
+                f"cannot write {self.files[-1].path}: {what}; recording stopped. The bag keeps every message up to "
+                f"the last completed chunk: run 'python -m rotor_sim bag repair {self.directory}'")
+            raise self.failed from None
+
+    def close(self) -> Path:
+        """Finish the files and write ``metadata.yaml``; idempotent.
+
+        Raises
+        ------
+        BagError
+            If finishing fails now (a failure already raised by :meth:`write`
+            or :meth:`flush` is not raised a second time).
+        """
+        if self.closed:
+            return self.directory
+        self.closed = True
+        earlier = self.failed
+        if self.failed is None:
+            try:
+                self._finish_file()
+            except OSError as exc:
+                self.failed = BagError(f"cannot finish {self.files[-1].path}: {exc.strerror}")
+        if self.failed is not None:
+            self._abandon_file()
+            self._recount_from_bytes()
+        self._write_metadata_yaml()
+        if self.failed is not None and self.failed is not earlier:
+            raise self.failed
+        return self.directory
+
+    def _abandon_file(self) -> None:
+        # After a failed write the mcap writer's state is unknown: close the file as it is.
+        if self._fh is not None:
+            try:
+                self._fh.close()
+            except OSError:
+                pass
+        self._writer = None
+        self._fh = None
+
+    def _recount_from_bytes(self) -> None:
+        """Make the per-file statistics what the files really hold (after a failure)."""
+        try:
+            integrity = BagReader(self.directory).check()
+        except BagError:
+            return
+        by_name = {f.path.name: f for f in integrity.files}
+        for f in self.files:
+            got = by_name.get(f.path.name)
+            if got is not None:
+                f.count, f.topic_counts, f.start, f.end = got.messages, dict(got.topics), got.start, got.end
+
+    def _bag_info(self, files: list[_FileStats]) -> dict:
+        starts = [f.start for f in files if f.start is not None]
+        ends = [f.end for f in files if f.end is not None]
+        start = min(starts) if starts else 0
+        end = max(ends) if ends else 0
+        return {"rosbag2_bagfile_information": {
+            "version": METADATA_VERSION,
+            "storage_identifier": "mcap",
+            "duration": {"nanoseconds": end - start},
+            "starting_time": {"nanoseconds_since_epoch": start},
+            "message_count": sum(f.count for f in files),
+            "topics_with_message_count": [
+                {"topic_metadata": {"name": t.name, "type": t.type, "serialization_format": "cdr",
+                                    "offered_qos_profiles": dump_qos(t.qos),
+                                    "type_description_hash": _type_hash(t.type)},
+                 "message_count": sum(f.topic_counts.get(t.name, 0) for f in files)}
+                for t in self.topics.values()
+            ],
+            "compression_format": "",
+            "compression_mode": "",
+            "relative_file_paths": [f.path.name for f in files],
+            "files": [{"path": f.path.name, "starting_time": {"nanoseconds_since_epoch": f.start or 0},
+                       "duration": {"nanoseconds": (f.end or 0) - (f.start or 0)}, "message_count": f.count}
+                      for f in files],
+            "custom_data": {"writer": f"rotor_sim {__version__}"},
+            "ros_distro": ROS_DISTRO,
+        }}
+
+    def _write_metadata_yaml(self) -> None:
+        tmp = self.directory / ".metadata.yaml.part"
+        try:
+            with open(tmp, "w", encoding="utf-8") as fh:
+                fh.write(yaml.safe_dump(self._bag_info(self.files), sort_keys=False))
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, self.directory / "metadata.yaml")
+        except OSError as exc:
+            tmp.unlink(missing_ok=True)
+            log.error("cannot write %s/metadata.yaml (%s): the .mcap files are the whole bag; "
+                      "'python -m rotor_sim bag repair %s' rebuilds it elsewhere", self.directory, exc.strerror,
+                      self.directory)
+
+    def __enter__(self) -> "BagWriter":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

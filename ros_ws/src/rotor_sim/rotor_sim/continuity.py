@@ -1,0 +1,114 @@
+"""Is a probe block the continuation of its stream?  One rule for live analysis and for bags.
+
+A stream of sampled blocks carries absolute sample times (``stamp + t``).
+Knowing the time of the last sample and the sample period, the next block is
+classified by how its first sample compares with the expected one:
+
+========== ====================================================================
+contiguous within half a period of the expected time
+gap        more than half a period late: samples are missing (dropped blocks)
+overlap    early, but some samples are new: the repeated ones are dropped
+duplicate  every sample is old and the block is one of the last
+           :data:`HISTORY` blocks (same first sample, length and data): a
+           block seen before (retransmission, a second publisher); dropped
+restart    every sample is old and the block is not a recent one: the source
+           started again (a looping player, a restarted simulator); the
+           stream begins anew from this block
+========== ====================================================================
+
+A restarted source that repeats its previous run sample for sample (same
+initial conditions, no noise) is indistinguishable from duplicates for as long
+as it repeats blocks still in the history; the stream resumes at the latest
+:data:`HISTORY` blocks later.
+
+Half a period is the tolerance because sample times are multiples of the
+period: anything closer than that *is* the expected sample, anything further
+is another sample.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+#: How many recent blocks are remembered to tell a duplicate from a restart.
+HISTORY = 64
+
+
+class Verdict(enum.Enum):
+    FIRST = "first"
+    CONTIGUOUS = "contiguous"
+    GAP = "gap"
+    OVERLAP = "overlap"
+    DUPLICATE = "duplicate"
+    RESTART = "restart"
+
+
+@dataclass(frozen=True)
+class Continuation:
+    """The verdict on one block.
+
+    Attributes
+    ----------
+    verdict : Verdict
+    keep : numpy.ndarray of bool
+        The samples of the block that are new.
+    missing : float
+        For a gap: the time missing between the expected and the first new sample, s.
+    """
+
+    verdict: Verdict
+    keep: np.ndarray
+    missing: float = 0.0
+
+
+class StreamContinuity:
+    """Tracks the last accepted sample time (ns) and the recent blocks of one stream."""
+
+    def __init__(self) -> None:
+        self.last_ns: float | None = None
+        self._recent: deque[tuple] = deque(maxlen=HISTORY)
+
+    def reset(self) -> None:
+        self.last_ns = None
+        self._recent.clear()
+
+    def check(self, t_ns: np.ndarray, period_ns: float, data: bytes = b"") -> Continuation:
+        """Classify a block and accept its new samples.
+
+        Parameters
+        ----------
+        t_ns : numpy.ndarray
+            Absolute sample times of the block, ns, ascending.
+        period_ns : float
+            Sample period, ns.
+        data : bytes
+            The block's samples (any stable encoding); tells a duplicate from a restart.
+        """
+        all_new = np.ones(t_ns.shape, dtype=bool)
+        if t_ns.size == 0:
+            return Continuation(Verdict.FIRST if self.last_ns is None else Verdict.CONTIGUOUS, all_new)
+        key = (round(float(t_ns[0]) / period_ns), t_ns.size, hash(data))
+        verdict, keep, missing = Verdict.CONTIGUOUS, all_new, 0.0
+        if self.last_ns is None:
+            verdict = Verdict.FIRST
+        else:
+            expected = self.last_ns + period_ns
+            early = expected - float(t_ns[0])
+            if early < -0.5 * period_ns:
+                verdict, missing = Verdict.GAP, (float(t_ns[0]) - expected) * 1e-9
+            elif early > 0.5 * period_ns:
+                keep = t_ns > self.last_ns + 0.5 * period_ns
+                if keep.any():
+                    verdict = Verdict.OVERLAP
+                elif key in self._recent:
+                    return Continuation(Verdict.DUPLICATE, keep)
+                else:
+                    verdict, keep = Verdict.RESTART, all_new
+                    self._recent.clear()
+        self._recent.append(key)
+        self.last_ns = float(t_ns[-1])
+        return Continuation(verdict, keep, missing)

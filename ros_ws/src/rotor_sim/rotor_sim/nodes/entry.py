@@ -1,0 +1,41 @@
+"""Console entry points (``ros2 run rotor_sim <executable>``).
+
+Each one installs the stop-signal handlers (:mod:`.stop`) *before* rclpy and
+the node module are imported, so that a Ctrl-C during start-up is a clean stop
+too, not a ``KeyboardInterrupt`` traceback from inside an import.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+from .stop import StopRequest
+
+
+def _run(module: str) -> None:
+    stop = StopRequest().install()
+    importlib.import_module(f"{__package__}.{module}").main(stop=stop)
+
+
+def simulator() -> None:
+    _run("simulator_node")
+
+
+def analyzer() -> None:
+    _run("analyzer_node")
+
+
+def recorder() -> None:
+    _run("recorder_node")
+
+
+def player() -> None:
+    _run("player_node")
+
+
+def rig() -> None:
+    stop = StopRequest().install()
+    from .rig import main
+
+    sys.exit(main(stop=stop))

@@ -1,0 +1,48 @@
+"""Signals that only *ask* a process to stop (no rclpy here: installed before rclpy is imported).
+
+Python raises ``KeyboardInterrupt`` between any two bytecodes of the main
+thread: inside a library's write, inside MCAP chunk finalisation, inside
+``destroy_node``.  A stop path that can be cut half-way corrupts bags and
+leaves rclpy handles marked "in use" (``destroy_node`` then spins for ever).
+So no rotor_sim process lets a signal raise anything: SIGINT and SIGTERM
+only record that a stop was asked for, and the process's ordinary code polls
+:attr:`StopRequest.requested` and runs its stop path to the end.
+
+A second signal during the stop changes nothing but :attr:`StopRequest.hurry`,
+which lets the stop path skip its *waits* (for subscribers to acknowledge,
+for queued messages to drain) -- never a write or a close.
+"""
+
+from __future__ import annotations
+
+import signal
+
+#: The signals users stop things with: a terminal's Ctrl-C, a service manager or container stop.
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class StopRequest:
+    """Records stop signals instead of raising; install it first thing in ``main()``."""
+
+    def __init__(self) -> None:
+        self.signals: list[int] = []
+
+    def install(self) -> "StopRequest":
+        """Take over SIGINT and SIGTERM for this process (main thread only)."""
+        for sig in STOP_SIGNALS:
+            signal.signal(sig, self._on_signal)
+        return self
+
+    def _on_signal(self, signum: int, _frame) -> None:
+        # Only a list append: nothing here can fail or leave state half-changed.
+        self.signals.append(signum)
+
+    @property
+    def requested(self) -> bool:
+        """A stop signal has arrived."""
+        return bool(self.signals)
+
+    @property
+    def hurry(self) -> bool:
+        """More than one stop signal has arrived: skip waits, still finish every file."""
+        return len(self.signals) > 1
