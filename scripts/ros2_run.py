@@ -12,7 +12,13 @@ scripts/setup.sh installs this file as ``.venv/bin/ros2`` (only when no real
 """
 
 import os
+import signal
 import sys
+
+#: Blocked from the shim's start until the executable installs its handlers: a Ctrl-C meanwhile
+#: stays pending and becomes a clean stop, never a KeyboardInterrupt inside an import.
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+OWN_PACKAGE = "rotor_sim"
 
 FULL_CLI = (
     "the full ROS 2 command line (ros2 topic, ros2 bag, ros2 param, ...) needs a ROS 2 Jazzy "
@@ -70,12 +76,19 @@ def _run(args):
         import shlex
         argv = shlex.split(prefix) + argv
     sys.stdout.flush()
-    os.execvp(argv[0], argv)  # the node gets our PID, signals and exit code
+    if package != OWN_PACKAGE:
+        # only rotor_sim's executables unblock the stop signals themselves (rotor_sim.nodes.stop)
+        if set(signal.sigpending()) & set(STOP_SIGNALS):
+            return 130  # stopped before it started
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
+    os.execvp(argv[0], argv)  # the node gets our PID, signals (pending ones too) and exit code
 
 
 def main():
+    signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
     real = _real_ros2()
     if real:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
         os.execv(real, [real] + sys.argv[1:])
     args = sys.argv[1:]
     if not args or args[0] in ("-h", "--help"):

@@ -100,8 +100,9 @@ class FileIntegrity:
     problems: list[str] = field(default_factory=list)
 
     def note(self, text: str) -> None:
+        # collected, not printed: the commands report the integrity record once, as a whole
         self.problems.append(text)
-        log.warning("%s: %s", self.path, text)
+        log.debug("%s: %s", self.path, text)
 
 
 @dataclass

@@ -18,6 +18,7 @@ from their bytes.
 
 from __future__ import annotations
 
+import copy
 import errno
 import io
 import logging
@@ -37,7 +38,8 @@ log = logging.getLogger(__name__)
 COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
 ROS_DISTRO = "jazzy"
 METADATA_VERSION = 9
-_FOREVER = {"sec": 2147483647, "nsec": 4294967295}
+#: An infinite QoS duration as rosbag2 Jazzy writes it (RMW_DURATION_INFINITE of rmw/types.h).
+_FOREVER = {"sec": 9223372036, "nsec": 854775807}
 
 
 # -- QoS as rosbag2 (metadata version 9) writes it ---------------------------------------
@@ -52,7 +54,13 @@ def qos_dict(reliability: str = "reliable", durability: str = "volatile", histor
 
 
 def dump_qos(profiles: Sequence[dict]) -> str:
-    return yaml.safe_dump(list(profiles), default_flow_style=False, sort_keys=False).strip()
+    """The channel-metadata form: the YAML sequence as one string (rosbag2's mcap plugin, every version)."""
+    return yaml.safe_dump([dict(p) for p in profiles], default_flow_style=False, sort_keys=False).strip()
+
+
+def _qos_sequence(profiles: Sequence[dict]) -> list[dict]:
+    # metadata.yaml v9 form: a YAML sequence of maps.  Fresh copies, so PyYAML writes no anchors.
+    return [copy.deepcopy(dict(p)) for p in profiles]
 
 
 def _type_hash(type_name: str) -> str:
@@ -106,7 +114,6 @@ class BagWriter:
         self._writer: Writer | None = None
         self._fh: io.BufferedWriter | None = None
         self._channels: dict[str, int] = {}
-        self._seq = 0
         self.failed: BagError | None = None
         self.closed = False
         self._open_file()
@@ -154,9 +161,9 @@ class BagWriter:
         if self._writer is None:
             return
         f = self.files[-1]
+        # as rosbag2's mcap plugin: the BagMetadata encoding without its root key (ros_distro inside)
         self._writer.add_metadata("rosbag2", {
             "serialized_metadata": yaml.safe_dump(self._bag_info([f])["rosbag2_bagfile_information"], sort_keys=False),
-            "ros_distro": ROS_DISTRO,
         })
         self._writer.finish()
         self._fh.flush()
@@ -194,10 +201,10 @@ class BagWriter:
             self._guard(self._open_file)
             f = self.files[-1]
         ch = self._channels[topic]
-        self._seq += 1
+        # sequence 0, as rosbag2 Jazzy's mcap plugin writes (the publisher's own counter is not kept there)
         self._guard(lambda: self._writer.add_message(ch, log_time=log_time, data=data,
                                                     publish_time=publish_time if publish_time is not None else log_time,
-                                                    sequence=self._seq))
+                                                    sequence=0))
         f.count += 1
         f.topic_counts[topic] = f.topic_counts.get(topic, 0) + 1
         f.start = log_time if f.start is None else min(f.start, log_time)
@@ -280,7 +287,7 @@ class BagWriter:
             "message_count": sum(f.count for f in files),
             "topics_with_message_count": [
                 {"topic_metadata": {"name": t.name, "type": t.type, "serialization_format": "cdr",
-                                    "offered_qos_profiles": dump_qos(t.qos),
+                                    "offered_qos_profiles": _qos_sequence(t.qos),
                                     "type_description_hash": _type_hash(t.type)},
                  "message_count": sum(f.topic_counts.get(t.name, 0) for f in files)}
                 for t in self.topics.values()

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import logging
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +22,8 @@ import numpy as np
 from .analysis import AnalysisConfig, PlaneAnalyzer, StreamEvent, WindowReport, blocks_from_arrays
 from .blocks import ProbeBlock
 from .errors import RotorSimError
+
+log = logging.getLogger(__name__)
 
 
 class InputError(RotorSimError):
@@ -113,7 +116,8 @@ def bag_signals(path: Path) -> SignalSet:
 
     probes = ProbeCollector()
     case = None
-    for m in BagReader(path).messages():
+    reader = BagReader(path)
+    for m in reader.messages():
         if probes.offer(m) or case is not None or m.type != "diagnostic_msgs/msg/DiagnosticArray":
             continue
         try:
@@ -126,6 +130,10 @@ def bag_signals(path: Path) -> SignalSet:
                 case = (int(c), st["values"].get("bearing", "uncavitated"))
                 break
     tracks = {topic: b.track() for topic, b in probes.builders.items()}
+    damage = reader.integrity.all_problems() + [f"{t}: {x}" for t, tr in tracks.items() for x in tr.malformed]
+    if damage:
+        log.warning("%s: analysing what is readable; skipped: %s", path, "; ".join(damage[:3])
+                    + (f" (and {len(damage) - 3} more)" if len(damage) > 3 else ""))
     if not any(tr.blocks for tr in tracks.values()):
         raise InputError(f"{path}: no readable probe blocks (.../probes/<plane>, sensor_msgs/msg/PointCloud2) "
                          "in the bag")

@@ -13,7 +13,7 @@ from rosgraph_msgs.msg import Clock
 
 from . import ros_common as rc
 from .base import RotorSimNode, StartupError, run_node
-from ..bag import BagError, iter_messages, topics_of
+from ..bag import BagError, BagReader, topics_of
 
 
 class PlayerNode(RotorSimNode):
@@ -71,7 +71,8 @@ class PlayerNode(RotorSimNode):
         self.get_logger().info(f"playing {self.path}: {len(self.pubs)} topics at rate {self.rate:g}")
 
     def _restart(self) -> None:
-        self._it = iter_messages(self.path, list(self.pubs))
+        self._reader = BagReader(self.path)
+        self._it = self._reader.messages(list(self.pubs))
         self._next = None
         self._t0_bag = None
         self._t0_wall = max(time.monotonic(), self._start_at)
@@ -98,6 +99,10 @@ class PlayerNode(RotorSimNode):
                         self._restart()
                         return
                     self.get_logger().info(f"end of bag: {self.played} messages played")
+                    problems = self._reader.integrity.all_problems()
+                    if problems:
+                        self.get_logger().warning(f"the bag is damaged; played what is readable: {problems[0]}"
+                                                  + (f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""))
                     self.done.set_result(0)
                     return
                 if self._t0_bag is None:

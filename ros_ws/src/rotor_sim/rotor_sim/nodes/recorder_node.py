@@ -58,6 +58,7 @@ class RecorderNode(RotorSimNode):
         if not self.patterns:
             raise StartupError("topics: at least one topic or pattern is needed, e.g. ['probes/*']")
         self.subs: dict[str, object] = {}
+        self.sim_time = bool(self.get_parameter("use_sim_time").value)
         # housekeeping on wall time: with use_sim_time a /clock-driven timer would wait for the very
         # recording it is meant to start (deadlock with a simulator that waits for subscribers)
         wall = rc.steady_clock()
@@ -88,17 +89,19 @@ class RecorderNode(RotorSimNode):
                 self.get_logger().warning(f"not recording {name} ({types[0]}): {exc}")
                 self.subs[name] = None
                 continue
-            self.subs[name] = self.create_subscription(cls, name, lambda data, n=name: self._on_msg(n, data), qos,
+            self.subs[name] = self.create_subscription(cls, name, lambda data, info, n=name: self._on_msg(n, data, info), qos,
                                                        raw=True)
             self.get_logger().info(f"recording {name} [{types[0]}]")
 
-    def _on_msg(self, topic: str, data: bytes) -> None:
+    def _on_msg(self, topic: str, data: bytes, info: dict) -> None:
+        """As rosbag2 records: log time = reception (sim time under use_sim_time), publish time = the sender's."""
+        self.activity += 1
         if self.writer.failed is not None:
             return
-        self.activity += 1
-        now = self.get_clock().now().nanoseconds  # simulated time when use_sim_time is true
+        received = info.get("received_timestamp") or time.time_ns()
+        log_time = (self.get_clock().now().nanoseconds if self.sim_time else 0) or received
         try:
-            self.writer.write(topic, data, now if now > 0 else time.time_ns())
+            self.writer.write(topic, data, log_time, info.get("source_timestamp") or received)
         except BagError as exc:
             self._fail(exc)
 

@@ -31,6 +31,9 @@ class StopRequest:
         """Take over SIGINT and SIGTERM for this process (main thread only)."""
         for sig in STOP_SIGNALS:
             signal.signal(sig, self._on_signal)
+        # `ros2 run` (rotor_sim's shim) blocks these until now: a signal sent during start-up
+        # is pending, and is delivered here, to the handler, as a stop request.
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
         return self
 
     def _on_signal(self, signum: int, _frame) -> None:
