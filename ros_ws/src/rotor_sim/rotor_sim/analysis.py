@@ -20,6 +20,7 @@ from typing import Iterator
 import numpy as np
 
 from .blocks import ProbeBlock
+from .continuity import StreamContinuity, Verdict
 from .errors import ParameterError
 from .probe import probes_to_xy
 from .spectrum import FullSpectrum, full_spectrum, interpolate_peak, synchronous_vector
@@ -288,6 +289,12 @@ class StateTracker:
         self.__init__(self.n)
 
 
+#: Highest sample rate a stream may claim, Hz (10 MHz: beyond any proximity-probe DAQ).
+MAX_SAMPLE_RATE = 1e7
+#: Most samples one window may hold (memory is bounded by this, not by the rate a stream claims).
+MAX_WINDOW_SAMPLES = 2_000_000
+
+
 class PlaneAnalyzer:
     """Rolling analysis of one probe plane.
 
@@ -301,6 +308,7 @@ class PlaneAnalyzer:
         self.cfg = cfg
         self.tracker = StateTracker(cfg.hysteresis)
         self.sample_rate: float | None = None
+        self._continuity = StreamContinuity()
         self._clear()
         self.reports = 0
 
@@ -310,7 +318,6 @@ class PlaneAnalyzer:
         self._y = np.empty(0)
         self._p = np.empty(0)
         self._since = 0
-        self._next_ns: int | None = None
 
     @property
     def window_samples(self) -> int:
@@ -321,8 +328,9 @@ class PlaneAnalyzer:
         return max(1, int(round((self.sample_rate or 0) / self.cfg.update_rate)))
 
     def restart(self) -> None:
-        """Drop the window (after a break in the stream); the state is kept."""
+        """Drop the window and forget the stream's timing (after a break); the whirl state is kept."""
         self._clear()
+        self._continuity.reset()
 
     def push(self, block: ProbeBlock) -> Iterator[WindowReport | StreamEvent]:
         """Add a block; yield events about it and any reports it completes."""
@@ -356,24 +364,32 @@ class PlaneAnalyzer:
         if self.sample_rate is None:
             yield StreamEvent(1, f"{self.name}: single-sample block before the sample rate is known; ignored", t_abs)
             return
+        if self.sample_rate > MAX_SAMPLE_RATE or self.cfg.window * self.sample_rate > MAX_WINDOW_SAMPLES:
+            rate = self.sample_rate
+            self.sample_rate = None
+            self._clear()
+            yield StreamEvent(2, f"{self.name}: block at t = {t_abs:.6g} s claims {rate:.6g} Hz; a {self.cfg.window:g} s "
+                                 f"window would hold {self.cfg.window * rate:.3g} samples (limits: {MAX_SAMPLE_RATE:g} Hz, "
+                                 f"{MAX_WINDOW_SAMPLES} samples); block dropped", t_abs)
+            return
         period_ns = 1e9 / self.sample_rate
         t_ns = block.stamp_ns + np.round(block.t * 1e9)
-        keep = slice(None)
-        if self._next_ns is not None:
-            gap = block.stamp_ns - self._next_ns
-            if gap > 0.5 * period_ns:
-                yield StreamEvent(1, f"{self.name}: gap of {gap * 1e-9:.6g} s ({gap / period_ns:.0f} samples) "
-                                     f"before t = {t_abs:.6g} s (dropped messages?); window restarted", t_abs)
-                self._clear()
-            elif gap < -0.5 * period_ns:
-                fresh = t_ns >= self._next_ns - 0.5 * period_ns
-                if not np.any(fresh):
-                    yield StreamEvent(1, f"{self.name}: duplicate block at t = {t_abs:.6g} s dropped", t_abs)
-                    return
-                yield StreamEvent(1, f"{self.name}: block at t = {t_abs:.6g} s overlaps the previous one; "
-                                     "repeated samples dropped", t_abs)
-                keep = fresh
-        self._next_ns = int(t_ns[-1] + round(period_ns))
+        c = self._continuity.check(t_ns, period_ns, block.x.tobytes())
+        keep = c.keep
+        if c.verdict is Verdict.DUPLICATE:
+            yield StreamEvent(1, f"{self.name}: duplicate block at t = {t_abs:.6g} s dropped", t_abs)
+            return
+        if c.verdict is Verdict.GAP:
+            yield StreamEvent(1, f"{self.name}: gap of {c.missing:.6g} s ({c.missing * self.sample_rate:.0f} samples) "
+                                 f"before t = {t_abs:.6g} s (dropped messages?); window restarted", t_abs)
+            self._clear()
+        elif c.verdict is Verdict.RESTART:
+            yield StreamEvent(1, f"{self.name}: the source restarted (time went back to t = {t_abs:.6g} s); "
+                                 "window restarted", t_abs)
+            self._clear()
+        elif c.verdict is Verdict.OVERLAP:
+            yield StreamEvent(1, f"{self.name}: block at t = {t_abs:.6g} s overlaps the previous one; "
+                                 "repeated samples dropped", t_abs)
         times = block.t[keep] + t_abs
         self._append(times, block.x[keep], block.y[keep], block.phase[keep])
         yield from self._maybe_report()

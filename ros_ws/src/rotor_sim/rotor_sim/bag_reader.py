@@ -184,7 +184,7 @@ def bag_files(path: str | os.PathLike[str]) -> list[Path]:
         return [p]
     if not p.is_dir():
         raise BagError(f"{p}: no such bag (a directory with metadata.yaml or an .mcap file)")
-    found = sorted(p.glob("*.mcap"), key=lambda f: (len(f.name), f.name))
+    found = sorted((f for f in p.glob("*.mcap") if f.is_file()), key=lambda f: (len(f.name), f.name))
     info, _problem = read_metadata_yaml(p)
     listed = []
     if info is not None and isinstance(info.get("relative_file_paths"), list):

@@ -7,9 +7,10 @@ line on stderr and exit code 2, with no traceback and no output file.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import sys
-from typing import Sequence
+from typing import Iterator, Sequence
 
 from .cases import load_params_file, resolve_run
 from .errors import ParameterError, RotorSimError, SimulationError
@@ -27,6 +28,25 @@ EXIT_SIMULATION = 3
 
 class UsageError(Exception):
     """A command-line mistake; printed as one line, exit code 2."""
+
+
+class FileAccessError(RotorSimError):
+    """The operating system refused a file the command reads or writes; one line, exit code 2."""
+
+
+@contextlib.contextmanager
+def _file_access(what: str) -> Iterator[None]:
+    """Report an :class:`OSError` on the user's files as one line naming the file.
+
+    The readers turn what they expect into their own errors (a missing bag, a damaged chunk, an
+    unreadable ``.npz``), but the system can still refuse a file they open: a directory named
+    ``x.mcap`` in a bag, no permission, an I/O error.  Only OSError is converted; any other
+    exception is a bug and keeps its traceback.
+    """
+    try:
+        yield
+    except OSError as exc:
+        raise FileAccessError(f"{exc.filename or what}: {exc.strerror or exc}") from None
 
 
 class _Parser(argparse.ArgumentParser):
@@ -127,7 +147,8 @@ def cmd_bag_info(args: argparse.Namespace) -> int:
     from . import bag
     from .report import clean_json
 
-    rep = bag.info(args.bag)
+    with _file_access(args.bag):
+        rep = bag.info(args.bag)
     print(json.dumps(clean_json(rep), indent=1, allow_nan=False, default=str))
     if not rep["integrity"]["ok"]:
         print(f"bag info: {args.bag} is damaged: " + "; ".join(rep["integrity"]["problems"][:5])
@@ -144,7 +165,9 @@ def cmd_bag_repair(args: argparse.Namespace) -> int:
 
     src = Path(args.bag)
     out = Path(args.out) if args.out else bag.default_repair_path(src)
-    print(json.dumps(bag.repair(src, out), indent=1))
+    with _file_access(args.bag):
+        result = bag.repair(src, out)
+    print(json.dumps(result, indent=1))
     return 0
 
 
@@ -157,7 +180,9 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     cfg = AnalysisConfig(window=args.window, update_rate=args.update_rate,
                          natural_frequency=args.natural_frequency, clearance=args.clearance, speed=args.speed)
     cfg.validate()
-    report = analyze(load_signals(args.file), cfg, start=args.start)
+    with _file_access(args.file):
+        signals = load_signals(args.file)
+    report = analyze(signals, cfg, start=args.start)
     if args.summary:
         for plane in report["planes"].values():
             plane.pop("windows")
@@ -165,7 +190,8 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     if args.out:
         from pathlib import Path
 
-        Path(args.out).write_text(text + "\n")
+        with _file_access(args.out):
+            Path(args.out).write_text(text + "\n")
     else:
         print(text)
     return 0

@@ -34,8 +34,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: How many recent blocks are remembered to tell a duplicate from a restart.
-HISTORY = 64
+#: How many recent blocks a duplicate may repeat (retransmissions and doubled publishers repeat the
+#: last few); a block that goes back further is a restart of the source.
+HISTORY = 8
 
 
 class Verdict(enum.Enum):

@@ -45,60 +45,69 @@ class ParamSpec:
     allowed: str
 
 
-def _positive(v: float) -> bool:
-    return v > 0.0
+def _range(lo: float, hi: float, lo_open: bool = False, zero_ok: bool = False) -> tuple[Callable[[float], bool], str]:
+    """A check and its text for ``lo < v <= hi`` (``lo_open``) or ``lo <= v <= hi``; optionally also exactly 0."""
+
+    def check(v: float) -> bool:
+        return (zero_ok and v == 0.0) or ((lo < v) if lo_open else (lo <= v)) and v <= hi
+
+    text = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
+    return check, (f"0 or in {text}" if zero_ok else f"in {text}")
 
 
-def _non_negative(v: float) -> bool:
-    return v >= 0.0
+def spec(unit: str, description: str, lo: float, hi: float, lo_open: bool = False, zero_ok: bool = False) -> ParamSpec:
+    """A :class:`ParamSpec` for a closed (or left-open) range, optionally admitting exactly 0."""
+    check, allowed = _range(lo, hi, lo_open, zero_ok)
+    return ParamSpec(unit, description, check, allowed)
 
 
-def _any(v: float) -> bool:
-    return True
-
-
-def _wall(v: float) -> bool:
-    return 0.0 < v <= 1.0
-
-
+# Every range is physical and finite: wide enough for any machine from a lab rig to a turbine,
+# narrow enough that no output of the model or the probe can overflow to inf/NaN.
 #: Every physical parameter a user can set, with its unit and range.
 PARAMETERS: dict[str, ParamSpec] = {
-    "mass": ParamSpec("kg", "disc mass per bearing (the Table's m; the disc is 2m)", _positive, "> 0"),
-    "stiffness": ParamSpec("N/m", "shaft flexural stiffness k", _positive, "> 0"),
-    "unbalance": ParamSpec("m", "disc static unbalance u (eccentricity of the mass centre)", _non_negative, ">= 0"),
-    "journal_radius": ParamSpec("m", "journal radius R", _positive, "> 0"),
-    "bearing_length": ParamSpec("m", "bearing length L", _positive, "> 0"),
-    "viscosity": ParamSpec("Pa s", "lubricant dynamic viscosity mu", _positive, "> 0"),
-    "speed": ParamSpec("Hz", "shaft speed (omega / 2 pi)", _non_negative, ">= 0"),
-    "clearance": ParamSpec("m", "radial bearing clearance c", _positive, "> 0"),
-    "supply_pressure": ParamSpec("Pa", "oil supply pressure p0 (cavitated model only)", _non_negative, ">= 0"),
-    "gravity": ParamSpec("m/s^2", "gravitational acceleration g (W = mass * gravity)", _any, "any finite value"),
-    "wall_eccentricity": ParamSpec(
-        "1", "eccentricity ratio at which the journal counts as touching the wall", _wall, "in (0, 1]"
-    ),
-    "initial.xc": ParamSpec("m", "initial disc centre x", _any, "any finite value"),
-    "initial.vxc": ParamSpec("m/s", "initial disc centre x velocity", _any, "any finite value"),
-    "initial.yc": ParamSpec("m", "initial disc centre y", _any, "any finite value"),
-    "initial.vyc": ParamSpec("m/s", "initial disc centre y velocity", _any, "any finite value"),
-    "initial.xj": ParamSpec("m", "initial journal centre x", _any, "any finite value"),
-    "initial.yj": ParamSpec("m", "initial journal centre y", _any, "|(xj, yj)| < clearance"),
+    "mass": spec("kg", "disc mass per bearing (the Table's m; the disc is 2m)", 0.0, 1e6, lo_open=True),
+    "stiffness": spec("N/m", "shaft flexural stiffness k", 0.0, 1e12, lo_open=True),
+    "unbalance": spec("m", "disc static unbalance u (eccentricity of the mass centre)", 0.0, 1e-2),
+    "journal_radius": spec("m", "journal radius R", 0.0, 10.0, lo_open=True),
+    "bearing_length": spec("m", "bearing length L", 0.0, 10.0, lo_open=True),
+    "viscosity": spec("Pa s", "lubricant dynamic viscosity mu", 0.0, 100.0, lo_open=True),
+    "speed": spec("Hz", "shaft speed (omega / 2 pi)", 0.0, 2000.0),
+    "clearance": spec("m", "radial bearing clearance c", 0.0, 1e-2, lo_open=True),
+    "supply_pressure": spec("Pa", "oil supply pressure p0 (cavitated model only)", 0.0, 1e8),
+    "gravity": spec("m/s^2", "gravitational acceleration g (W = mass * gravity)", -100.0, 100.0),
+    "wall_eccentricity": spec("1", "eccentricity ratio at which the journal counts as touching the wall",
+                               0.0, 1.0, lo_open=True),
+    "initial.xc": spec("m", "initial disc centre x", -1.0, 1.0),
+    "initial.vxc": spec("m/s", "initial disc centre x velocity", -100.0, 100.0),
+    "initial.yc": spec("m", "initial disc centre y", -1.0, 1.0),
+    "initial.vyc": spec("m/s", "initial disc centre y velocity", -100.0, 100.0),
+    "initial.xj": spec("m", "initial journal centre x", -1e-2, 1e-2),
+    "initial.yj": spec("m", "initial journal centre y (|(xj, yj)| < clearance)", -1e-2, 1e-2),
 }
 
 #: Parameters of a run that are not physical (integration settings).
 RUN_SETTINGS: dict[str, ParamSpec] = {
-    "dt": ParamSpec("s", "fixed RK4 step", _positive, "> 0"),
-    "duration": ParamSpec("s", "simulated time", _positive, "> 0"),
+    "dt": spec("s", "fixed RK4 step", 1e-8, 1e-2),
+    "duration": spec("s", "simulated time", 0.0, 1e7, lo_open=True),
 }
 
 
 #: Settings the simulator changes at run time that are not physical parameters.
 RUNTIME_SETTINGS: dict[str, ParamSpec] = {
-    "speed_ramp_rate": ParamSpec("Hz/s", "rate of runtime speed changes", _non_negative, ">= 0"),
+    "speed_ramp_rate": spec("Hz/s", "rate of runtime speed changes (0 = step)", 1e-3, 1e4, zero_ok=True),
 }
 
 
-def check_value(name: str, value: Any, specs: Mapping[str, ParamSpec] | None = None) -> float:
+def check_value(name: str, value: Any, specs: Mapping[str, ParamSpec] | None = None,
+                label: str | None = None) -> float:
     """Convert ``value`` to float and check it against the range of ``name``.
+
+    Parameters
+    ----------
+    name : str
+        Key in ``specs`` (default :data:`PARAMETERS`).
+    label : str, optional
+        The name as the user spells it in messages (default ``name``).
 
     Raises
     ------
@@ -107,19 +116,20 @@ def check_value(name: str, value: Any, specs: Mapping[str, ParamSpec] | None = N
         of the allowed range.
     """
     specs = PARAMETERS if specs is None else specs
-    spec = specs.get(name)
-    if spec is None:
-        raise ParameterError(name, f"unknown parameter; known: {', '.join(sorted(specs))}")
+    label = label or name
+    ps = specs.get(name)
+    if ps is None:
+        raise ParameterError(label, f"unknown parameter; known: {', '.join(sorted(specs))}")
     if isinstance(value, bool):
-        raise ParameterError(name, f"expected a number in {spec.unit}, got {value!r}")
+        raise ParameterError(label, f"expected a number in {ps.unit}, got {value!r}")
     try:
         number = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(name, f"expected a number in {spec.unit}, got {value!r}") from None
+    except (TypeError, ValueError, OverflowError):
+        raise ParameterError(label, f"expected a number in {ps.unit}, got {value!r}") from None
     if not math.isfinite(number):
-        raise ParameterError(name, f"must be finite ({spec.allowed}), got {value!r}")
-    if not spec.check(number):
-        raise ParameterError(name, f"{number:g} {spec.unit} is out of range: must be {spec.allowed}")
+        raise ParameterError(label, f"must be finite ({ps.allowed}), got {value!r}")
+    if not ps.check(number):
+        raise ParameterError(label, f"{number:g} {ps.unit} is out of range: must be {ps.allowed}")
     return number
 
 

@@ -23,6 +23,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ParameterError
+from .params import ParamSpec, check_value, spec
+
+#: Probe settings (``probe.<name>`` on the simulator): unit, meaning, physical range.  The ranges
+#: are those of real eddy-current probes (a linear range of about 2 mm, noise and runout far
+#: below it), so no reading can overflow.
+PROBE_SETTINGS: dict[str, ParamSpec] = {
+    "x_angle": spec("deg", "X probe mounting angle from vertical, towards +x", -360.0, 360.0),
+    "y_angle": spec("deg", "Y probe mounting angle from vertical, towards +x", -360.0, 360.0),
+    "noise_rms": spec("m", "white noise RMS per probe", 0.0, 1e-3),
+    "gap_offset": spec("m", "DC gap offset added to the readings", -1e-2, 1e-2),
+    "runout": spec("m", "1X mechanical/electrical runout amplitude", 0.0, 1e-3),
+    "runout_phase": spec("deg", "runout high spot from the keyphasor mark", -360.0, 360.0),
+    "seed": spec("1", "random seed of the probe noise", 0.0, 2.0**63 - 1),
+}
 
 
 @dataclass(frozen=True)
@@ -54,13 +68,20 @@ class ProbeConfig:
     seed: int = 0
 
     def validate(self) -> None:
-        for name in ("x_angle", "y_angle", "gap_offset", "runout_phase"):
-            if not math.isfinite(getattr(self, name)):
-                raise ParameterError(f"probe.{name}", "must be finite")
-        for name in ("noise_rms", "runout"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise ParameterError(f"probe.{name}", f"{v:g} m is out of range: must be >= 0")
+        """Check every setting against :data:`PROBE_SETTINGS` and the pair's geometry.
+
+        Raises
+        ------
+        ParameterError
+            Naming the setting (``probe.<name>``).
+        """
+        for name, spec in PROBE_SETTINGS.items():
+            value = getattr(self, name)
+            if name == "seed":
+                if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value < 2**63:
+                    raise ParameterError("probe.seed", f"{value!r} is out of range: must be an integer {spec.allowed}")
+                continue
+            check_value(name, value, PROBE_SETTINGS, label=f"probe.{name}")
         if abs(math.sin(math.radians(self.y_angle - self.x_angle))) < 1e-3:
             raise ParameterError(
                 "probe.y_angle", f"X and Y probes at {self.x_angle:g} and {self.y_angle:g} deg are parallel; they must differ"

@@ -64,6 +64,7 @@ class AnalyzerNode(RotorSimNode):
             rc.ParamDef("stale_timeout", 2.0, "wall seconds without a block before a plane is STALE", constraints="> 0"),
             rc.ParamDef("best_effort", False, "subscribe best effort (to match a best-effort publisher)"),
         ])
+        self.check_overrides()  # before any side effect (files, publishers)
         v = self.params.value
         try:
             fn, clearance = v("natural_frequency") or None, v("clearance") or None
@@ -81,8 +82,8 @@ class AnalyzerNode(RotorSimNode):
             )
             cfg.validate()
             planes = list(v("planes"))
-            if not planes or any(not p or "/" in p for p in planes):
-                raise ParameterError("planes", f"expected plane names such as disc, journal; got {planes}")
+            if not planes or any(not p or "/" in p for p in planes) or len(set(planes)) != len(planes):
+                raise ParameterError("planes", f"expected distinct plane names such as disc, journal; got {planes}")
             self.stale_timeout = v("stale_timeout")
             if not self.stale_timeout > 0:
                 raise ParameterError("stale_timeout", f"{self.stale_timeout:g} s is out of range: must be > 0")
@@ -110,23 +111,30 @@ class AnalyzerNode(RotorSimNode):
     def _on_block(self, plane: str, msg: PointCloud2) -> None:
         self.activity += 1
         st = self.planes[plane]
-        st.last_rx = time.monotonic()
         st.received = True
         try:
             block = rc.block_from_msg(msg)
         except BlockFormatError as exc:
             self._event(plane, StreamEvent(2, f"{plane}: malformed block ({exc}); dropped", float("nan")))
             return
+        usable = True
         for item in st.analyzer.push(block):
             if isinstance(item, StreamEvent):
+                usable &= item.level < 2
                 self._event(plane, item)
             else:
                 self._report(plane, item)
+        if usable:  # STALE means no *usable* data: faulty blocks do not keep a plane alive
+            st.last_rx = time.monotonic()
 
     def _event(self, plane: str, ev: StreamEvent) -> None:
         st = self.planes[plane]
         st.event, st.event_until = ev, time.monotonic() + EVENT_HOLD
-        (self.get_logger().error if ev.level >= 2 else self.get_logger().warning)(ev.reason)
+        # one call site per severity: rclpy refuses a call site whose severity changes between calls
+        if ev.level >= 2:
+            self.get_logger().error(ev.reason, throttle_duration_sec=1.0)
+        else:
+            self.get_logger().warning(ev.reason, throttle_duration_sec=1.0)
         self._publish_status(plane)
 
     # -- output -----------------------------------------------------------------------------
@@ -170,10 +178,13 @@ class AnalyzerNode(RotorSimNode):
             values.update({k: v for k, v in st.report.features.as_dict().items()})
             values["state"] = st.report.state.value
             values["candidate"] = st.report.candidate.value
+        fault_active = st.event is not None and now < st.event_until
         if st.stale:
             level = DiagnosticStatus.STALE
-            message = (f"no data on probes/{plane} for more than {self.stale_timeout:g} s" if st.received
+            message = (f"no usable data on probes/{plane} for more than {self.stale_timeout:g} s" if st.received
                        else f"waiting for data on probes/{plane}")
+            if fault_active:  # both: the plane is stale *and* what did arrive was faulty
+                message += f"; stream fault: {st.event.reason}"
         elif st.event is not None and now < st.event_until:
             level = _LEVELS[max(st.event.level, st.report.level if st.report else 0)]
             message = st.event.reason

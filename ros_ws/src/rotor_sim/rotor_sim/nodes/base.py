@@ -28,6 +28,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from ..errors import RotorSimError
+from .ros_args import RosArgsError, check_ros_args
 from .stop import StopRequest
 
 #: Longest wait (s) inside one executor turn, i.e. how late a stop signal may be noticed when idle.
@@ -102,12 +103,18 @@ def run_node(factory: Callable[[], RotorSimNode], args: list[str] | None = None,
     stop = stop or StopRequest().install()
     name = getattr(factory, "NODE_NAME", "rotor_sim")
     try:
+        check_ros_args(list(sys.argv if args is None else args))
+    except RosArgsError as exc:
+        _fatal(name, str(exc))
+        sys.exit(2)
+    try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # noqa: BLE001 - rcl's argument errors are RCLError/RuntimeError with long text
         _fatal(name, _first_line(exc))
         sys.exit(2)
     code = 0
     node = None
+    started = False
     executor = SingleThreadedExecutor()
     try:
         try:
@@ -123,11 +130,13 @@ def run_node(factory: Callable[[], RotorSimNode], args: list[str] | None = None,
             _fatal(name, _first_line(exc))
             code = 2
         if code == 0:
+            started = True
             executor.add_node(node)
             code = _spin(node, executor, stop)
     finally:
         if node is not None:
-            node.close()
+            if started:  # a node that never started has nothing to finish
+                node.close()
             executor.remove_node(node)
             node.destroy_node()
         executor.shutdown(timeout_sec=1.0)

@@ -32,6 +32,7 @@ class PlayerNode(RotorSimNode):
             rc.ParamDef("clock_rate", 100.0, "/clock publications per second of wall time, Hz", constraints="> 0"),
             rc.ParamDef("delay", 1.0, "wait this long before playing so subscribers can match, s", constraints=">= 0"),
         ])
+        self.check_overrides()  # before any side effect (files, publishers)
         v = self.params.value
         self.path = v("bag")
         self.rate = v("rate")

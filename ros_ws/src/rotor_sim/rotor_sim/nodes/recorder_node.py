@@ -41,6 +41,7 @@ class RecorderNode(RotorSimNode):
             rc.ParamDef("max_file_duration", 0.0, "split: start a new .mcap file after this many seconds; 0 = never"),
             rc.ParamDef("chunk_size", 1 << 20, "uncompressed bytes per chunk (what a crash can lose at most)"),
         ])
+        self.check_overrides()  # before any side effect (files, publishers)
         v = self.params.value
         out = v("output") or f"rotor_sim_{datetime.now().strftime('%Y%m%d_%H%M%S')}"
         if v("compression") not in COMPRESSION:

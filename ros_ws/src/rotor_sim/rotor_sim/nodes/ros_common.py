@@ -110,6 +110,21 @@ class ParamDef:
     constraints: str = ""
 
 
+def defs_from_specs(specs: dict, defaults: dict, runtime: Iterable[str] = (), prefix: str = "") -> list[ParamDef]:
+    """Parameter declarations from a core spec table (unit, meaning and range in the descriptor).
+
+    ``defaults`` gives each value's type too: an int default declares an integer parameter.
+    """
+    out = []
+    for name, spec in specs.items():
+        default = defaults[name]
+        if not isinstance(default, int) or isinstance(default, bool):
+            default = float(default)
+        out.append(ParamDef(f"{prefix}{name}", default, f"{spec.description}, {spec.unit}",
+                            read_only=name not in runtime, constraints=spec.allowed))
+    return out
+
+
 class ParameterSet:
     """Declares a node's parameters once and reads them back as Python values.
 
@@ -139,7 +154,12 @@ class ParameterSet:
 
     def value(self, name: str) -> Any:
         """The parameter's value; floats come back as float whatever was typed."""
-        p = self.node.get_parameter(name)
+        try:
+            p = self.node.get_parameter(name)
+        except rclpy.exceptions.ParameterUninitializedException:
+            # `-p planes:=[]`: an empty list has no element type, so rclpy leaves the parameter unset
+            raise ParameterError(name, "has no value: an empty list [] is not allowed here (give at least one "
+                                       f"element, e.g. {self.defs[name].default!r})") from None
         return coerce(self.defs[name], p)
 
 

@@ -22,23 +22,16 @@ from .base import RotorSimNode, StartupError, run_node
 from ..blocks import FRAMES
 from ..cases import load_table, resolve_run
 from ..errors import ParameterError
-from ..params import PARAMETERS, RUNTIME_SETTINGS, BearingModel, check_value
-from ..probe import ProbeConfig
-from ..simulation import RotorSimulation, steps_per_sample
-from ..stream import PLANES, RigStream, block_size
+from ..params import PARAMETERS, BearingModel
+from ..probe import PROBE_SETTINGS, ProbeConfig
+from ..simulation import RotorSimulation
+from ..simulator_config import (RUNTIME_NODE_SETTINGS, RUNTIME_PHYSICAL, RUNTIME_PROBE, SIMULATOR_SETTINGS,
+                                SimulatorConfig)
+from ..stream import PLANES, RigStream
 
-#: Physical parameters that may change while the rig runs (the rest are read-only).
-RUNTIME_PHYSICAL = ("speed", "unbalance", "viscosity", "supply_pressure")
-PROBE_PARAMS = {
-    # name: (default, description, read_only)
-    "x_angle": (45.0, "X probe mounting angle from vertical, towards +x, deg", True),
-    "y_angle": (-45.0, "Y probe mounting angle from vertical, towards +x, deg", True),
-    "noise_rms": (0.0, "white noise RMS per probe, m", False),
-    "gap_offset": (0.0, "DC gap offset added to the readings, m", False),
-    "runout": (0.0, "1X mechanical/electrical runout amplitude, m", False),
-    "runout_phase": (0.0, "runout high spot from the keyphasor mark, deg", False),
-    "seed": (0, "random seed of the probe noise", True),
-}
+#: Defaults of the node's own settings (their units and ranges: SIMULATOR_SETTINGS).
+SETTING_DEFAULTS = {"dt": 0.0, "sample_rate": 0.0, "publish_rate": 20.0, "time_scale": 1.0, "duration": 0.0,
+                    "wait_for_subscribers": 0, "speed_ramp_rate": 0.0}
 #: Warn when the simulation lags the requested time by more than this many blocks.
 LAG_BLOCKS = 4
 #: When `duration` is reached, wait at most this long (s) for reliable subscribers to acknowledge.
@@ -62,64 +55,52 @@ class SimulatorNode(RotorSimNode):
             rc.ParamDef("case", 2, "Table 1 case of the seed paper", constraints="1 to 5"),
             rc.ParamDef("bearing", "uncavitated", "fluid-film model", constraints="uncavitated or cavitated"),
         ])
-        table = load_table()
-        case = self.params.value("case")
+        self.table = load_table()
         try:
-            bearing = BearingModel.parse(self.params.value("bearing"))
-            base = resolve_run(case, bearing, {}, table=table)
+            base = resolve_run(self.params.value("case"), BearingModel.parse(self.params.value("bearing")), {},
+                               table=self.table)
         except ParameterError as exc:
             raise StartupError(str(exc)) from None
-        defs = [
-            rc.ParamDef("dt", 0.0, "RK4 step, s; 0 = the Table's step for the case and model", constraints=">= 0"),
-            rc.ParamDef("sample_rate", 0.0, "probe sample rate, Hz; 0 = 1/dt; 1/(n dt) for whole n", constraints=">= 0"),
-            rc.ParamDef("publish_rate", 20.0, "blocks per simulated second; must divide sample_rate", constraints="> 0"),
-            rc.ParamDef("time_scale", 1.0, "simulated s per wall s; 0 = as fast as possible", read_only=False, constraints=">= 0"),
-            rc.ParamDef("duration", 0.0, "simulated time to run, s; 0 = until stopped", constraints=">= 0"),
-            rc.ParamDef("publish_clock", True, "publish /clock with the simulated time"),
-            rc.ParamDef("wait_for_subscribers", 0, "start integrating only when both probe topics have this many subscribers",
-                        constraints=">= 0"),
-            rc.ParamDef("speed_ramp_rate", 0.0, "rate of runtime speed changes, Hz/s; 0 = step", read_only=False, constraints=">= 0"),
-        ]
-        for name, spec in PARAMETERS.items():
-            default = base.params.to_flat()[name]
-            defs.append(rc.ParamDef(name, float(default), f"{spec.description}, {spec.unit}",
-                                    read_only=name not in RUNTIME_PHYSICAL, constraints=spec.allowed))
-        for name, (default, text, ro) in PROBE_PARAMS.items():
-            defs.append(rc.ParamDef(f"probe.{name}", default, text, read_only=ro))
-        self.params.declare(defs)
-
-        # -- resolve and validate everything once ---------------------------------
+        self.params.declare(self._parameter_defs(base.params.to_flat()))
+        self.check_overrides()  # before any side effect (files, publishers)
         try:
-            overrides = {n: self.params.value(n) for n in PARAMETERS}
-            dt = self.params.value("dt") or base.dt
-            if dt < 0 or not math.isfinite(dt):
-                raise ParameterError("dt", f"{dt:g} s is out of range: must be > 0 (or 0 for the Table's)")
-            cfg = resolve_run(case, bearing, overrides, dt=dt, table=table)
-            rate = self.params.value("sample_rate")
-            if rate < 0:
-                raise ParameterError("sample_rate", f"{rate:g} Hz is out of range: must be > 0 (or 0 for 1/dt)")
-            stride = steps_per_sample(cfg.dt, rate or None)
-            sample_rate = 1.0 / (stride * cfg.dt)
-            n_block = block_size(sample_rate, self.params.value("publish_rate"))
-            self._time_scale = self._check_time_scale(self.params.value("time_scale"))
-            self._ramp_rate = check_value("speed_ramp_rate", self.params.value("speed_ramp_rate"), RUNTIME_SETTINGS)
-            duration = self.params.value("duration")
-            if duration < 0 or not math.isfinite(duration):
-                raise ParameterError("duration", f"{duration:g} s is out of range: must be >= 0")
-            probe = self._probe_config({})
-            self._wait_for = self.params.value("wait_for_subscribers")
-            if self._wait_for < 0:
-                raise ParameterError("wait_for_subscribers", f"{self._wait_for} is out of range: must be >= 0")
+            cfg = SimulatorConfig.from_flat(base.case, base.bearing, self._values(), self.table)
         except ParameterError as exc:
             raise StartupError(str(exc)) from None
-
+        if self.get_parameter("use_sim_time").value:
+            raise StartupError("use_sim_time: the simulator is the source of /clock and runs on wall time; "
+                               "set use_sim_time on the nodes that listen to it")
         self.cfg = cfg
-        self.sample_rate = sample_rate
-        self.duration = duration
-        self.stream = RigStream(RotorSimulation(cfg.params, cfg.bearing, cfg.dt), stride, n_block, probe)
-        self.block_ns = int(round(n_block / sample_rate * 1e9))
+        self.stream = RigStream(RotorSimulation(cfg.run.params, cfg.run.bearing, cfg.run.dt), cfg.stride,
+                                cfg.block_samples, cfg.probe)
+        self._time_scale = cfg.time_scale
+        self._ramp_rate = cfg.speed_ramp_rate
+        self._wait_for = cfg.wait_for_subscribers
+        self._create_interfaces()
+        self.get_logger().info(
+            f"case {cfg.run.case} {cfg.run.bearing.value}: dt {cfg.run.dt:g} s, {cfg.sample_rate:g} Hz, "
+            f"{cfg.block_samples} samples/block, time_scale {self._time_scale:g}, speed {cfg.run.params.speed:g} Hz")
 
-        # -- interfaces --------------------------------------------------------------
+    @staticmethod
+    def _parameter_defs(physical: dict[str, float]) -> list[rc.ParamDef]:
+        """Every parameter, described by the core's spec tables (unit, meaning, range, runtime or not)."""
+        defs = rc.defs_from_specs(SIMULATOR_SETTINGS, SETTING_DEFAULTS, RUNTIME_NODE_SETTINGS)
+        defs.append(rc.ParamDef("publish_clock", True, "publish /clock with the simulated time"))
+        defs += rc.defs_from_specs(PARAMETERS, physical, RUNTIME_PHYSICAL)
+        probe = {n: getattr(ProbeConfig(), n) for n in PROBE_SETTINGS}
+        defs += rc.defs_from_specs(PROBE_SETTINGS, probe, RUNTIME_PROBE, prefix="probe.")
+        return defs
+
+    def _values(self, changes: dict | None = None) -> dict:
+        """Flat values of every declared parameter, with ``changes`` applied."""
+        vals = {n: self.params.value(n) for n in self.params.defs}
+        vals.update(changes or {})
+        return vals
+
+    def _create_interfaces(self) -> None:
+        self.sample_rate = self.cfg.sample_rate
+        self.duration = self.cfg.duration
+        self.block_ns = self.cfg.block_ns
         self.pub_planes = {p: self.create_publisher(PointCloud2, f"probes/{p}", rc.PROBE_QOS) for p in PLANES}
         self.pub_shaft = self.create_publisher(JointState, "shaft", rc.STATE_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", rc.STATE_QOS)
@@ -128,7 +109,6 @@ class SimulatorNode(RotorSimNode):
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.add_on_set_parameters_callback(self._validate_change)
         self.add_post_set_parameters_callback(self._apply_change)
-
         self._rtf_window: deque[tuple[float, int]] = deque()
         self._lagging = False
         self._last_warn = -math.inf
@@ -136,50 +116,30 @@ class SimulatorNode(RotorSimNode):
         self._timer = None
         self._anchor()
         self._schedule()
-        self.create_timer(1.0, self._publish_diagnostics)
+        self.create_timer(1.0, self._publish_diagnostics, clock=rc.steady_clock())
         if self._wait_for:
             self.get_logger().info(f"waiting for {self._wait_for} subscriber(s) on probes/disc and probes/journal")
-        self.get_logger().info(
-            f"case {case} {cfg.bearing.value}: dt {cfg.dt:g} s, {sample_rate:g} Hz, {n_block} samples/block, "
-            f"time_scale {self._time_scale:g}, speed {cfg.params.speed:g} Hz"
-        )
 
     # -- parameter handling --------------------------------------------------------------
-    @staticmethod
-    def _check_time_scale(v: float) -> float:
-        if not (math.isfinite(v) and v >= 0):
-            raise ParameterError("time_scale", f"{v:g} is out of range: must be >= 0 (0 = as fast as possible)")
-        return v
-
-    def _probe_config(self, changes: dict) -> ProbeConfig:
-        vals = {n: changes.get(f"probe.{n}", self.params.value(f"probe.{n}")) for n in PROBE_PARAMS}
-        cfg = ProbeConfig(**vals)
-        cfg.validate()
-        return cfg
-
     def _validate_change(self, params: list) -> "rc.SetParametersResult":
-        """Check a runtime change as a whole; refuse it with a reason, never half-apply."""
+        """Check a runtime change as a whole, against the same tables as at start-up; never half-apply."""
         try:
             changes = {}
             for p in params:
+                if p.name == "use_sim_time":
+                    if p.value:
+                        return rc.refuse("the simulator is the source of /clock: use_sim_time does not apply")
+                    continue
                 if p.name not in self.params.defs:
                     return rc.refuse(f"unknown parameter {p.name}")
                 changes[p.name] = rc.coerce(self.params.defs[p.name], p)
-            phys = {n: v for n, v in changes.items() if n in PARAMETERS}
-            if phys:
-                self.stream.sim.params.with_overrides(phys)
-            if "time_scale" in changes:
-                self._check_time_scale(changes["time_scale"])
-            if "speed_ramp_rate" in changes:
-                check_value("speed_ramp_rate", changes["speed_ramp_rate"], RUNTIME_SETTINGS)
-            if any(n.startswith("probe.") for n in changes):
-                self._probe_config(changes)
+            SimulatorConfig.from_flat(self.cfg.run.case, self.cfg.run.bearing, self._values(changes), self.table)
         except ParameterError as exc:
             return rc.refuse(str(exc))
         return rc.accept()
 
     def _apply_change(self, params: list) -> None:
-        changes = {p.name: rc.coerce(self.params.defs[p.name], p) for p in params}
+        changes = {p.name: rc.coerce(self.params.defs[p.name], p) for p in params if p.name in self.params.defs}
         sim = self.stream.sim
         if "speed_ramp_rate" in changes:
             self._ramp_rate = changes["speed_ramp_rate"]
@@ -192,7 +152,8 @@ class SimulatorNode(RotorSimNode):
                 f"speed -> {changes['speed']:g} Hz" + (f" at {self._ramp_rate:g} Hz/s" if self._ramp_rate else "")
             )
         if any(n.startswith("probe.") for n in changes):
-            self.stream.set_probe(self._probe_config(changes))
+            vals = self._values(changes)
+            self.stream.set_probe(ProbeConfig(**{n: vals[f"probe.{n}"] for n in PROBE_SETTINGS}))
         if "time_scale" in changes:
             self._time_scale = changes["time_scale"]
             self._anchor()
@@ -337,8 +298,8 @@ class SimulatorNode(RotorSimNode):
             level, state, msg = DiagnosticStatus.OK, "running", "running"
         values = {
             "state": state,
-            "case": self.cfg.case,
-            "bearing": self.cfg.bearing.value,
+            "case": self.cfg.run.case,
+            "bearing": self.cfg.run.bearing.value,
             "simulated_time_s": self.stream.time,
             "time_scale_requested": self._time_scale,
             "real_time_factor_achieved": self.achieved_rtf(),
