@@ -253,3 +253,35 @@ def test_recorder_with_sim_time_does_not_deadlock_with_a_waiting_simulator(tmp_p
     info = bag.info(out)
     s = info["probe_streams"][f"{ns}/probes/disc"]
     assert s["from_s"] == 0.0 and s["gaps"] == [] and s["samples"] == 30000
+
+
+def test_full_disk_stops_the_recorder_with_one_error_and_an_honest_metadata_yaml(tmp_path):
+    import resource
+
+    import mcap_bytes as mb
+
+    ns = f"/full{int(time.time() * 1000) % 100000}"
+    out = tmp_path / "bag"
+
+    def small_disk():  # writes beyond 400 kB fail as on a full disk (EFBIG; SIGXFSZ is ignored by Python)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (400_000, 400_000))
+
+    rec = subprocess.Popen([shutil.which("ros2"), "run", "rotor_sim", "recorder", "--ros-args", "-p", f"output:={out}",
+                            "-p", "topics:=[probes/*]", "-p", "chunk_size:=65536", "-p", "compression:=none",
+                            "-r", f"__ns:={ns}"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                           preexec_fn=small_disk, start_new_session=True)
+    sim = NodeProcess("simulator", "-p", "time_scale:=1.0", "-p", "wait_for_subscribers:=1", "-r", f"__ns:={ns}")
+    try:
+        _, err = rec.communicate(timeout=60)  # it ends by itself: exit 1
+    finally:
+        sim.stop()
+        if rec.poll() is None:
+            rec.kill()
+    assert rec.returncode == 1, err
+    errors = [ln for ln in err.splitlines() if "ERROR" in ln]
+    assert len(errors) == 1 and "disk full" in errors[0] and "repair" in errors[0], err
+    assert "Traceback" not in err
+    assert not (out / ".metadata.yaml.part").exists()
+    meta = __import__("yaml").safe_load((out / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    held = sum(1 for _ in mb.messages(out))
+    assert held > 0 and meta["message_count"] == held  # what the bytes hold, not what was attempted
