@@ -176,3 +176,21 @@ def test_unbalance_only_steady_state_reports_none():
     reps, _ = simulate_plane(4, "cavitated", 30.0, "disc")
     assert reps[-1].state == WhirlState.NONE
     assert reps[-1].features.sub_amplitude < 0.1 * reps[-1].features.forward_1x
+
+
+def test_rolling_window_holds_the_newest_samples_in_order():
+    """Against the obvious reference (concatenate, keep the tail), for random append sizes."""
+    from rotor_sim.analysis import RollingWindow
+
+    rng = np.random.default_rng(3)
+    cap = 37
+    ring = RollingWindow(cap, {"a": float, "c": complex})
+    ref = np.empty(0)
+    k = 0
+    for m in rng.integers(1, 60, 200):
+        v = np.arange(k, k + m, dtype=float)
+        k += m
+        ring.append(a=v, c=v * 1j)
+        ref = np.concatenate((ref, v))[-cap:]
+        assert ring.size == len(ref)
+        assert np.array_equal(ring.view("a"), ref) and np.array_equal(ring.view("c"), ref * 1j)

@@ -23,7 +23,7 @@ from .blocks import ProbeBlock
 from .continuity import StreamContinuity, Verdict
 from .errors import ParameterError
 from .probe import probes_to_xy
-from .spectrum import FullSpectrum, full_spectrum, interpolate_peak, synchronous_vector
+from .spectrum import FullSpectrum, full_spectrum, hann, interpolate_peak, synchronous_vector
 
 log = logging.getLogger(__name__)
 
@@ -183,22 +183,45 @@ def running_speed(t: np.ndarray, phase: np.ndarray) -> float:
 
 
 def window_features(t: np.ndarray, x: np.ndarray, y: np.ndarray, phase: np.ndarray, sample_rate: float,
-                    cfg: AnalysisConfig) -> tuple[Features, FullSpectrum]:
-    """All features of one window of probe readings ``x, y`` (m) with keyphasor ``phase`` (rad)."""
+                    cfg: AnalysisConfig, carrier: np.ndarray | None = None,
+                    unwrapped: np.ndarray | None = None) -> tuple[Features, FullSpectrum]:
+    """All features of one window of probe readings ``x, y`` (m) with keyphasor ``phase`` (rad).
+
+    ``carrier`` may pass ``exp(-i phase)`` and ``unwrapped`` the unwrapped shaft angle (rad):
+    the rolling analyzer keeps both per sample, so each is computed once per sample, not once
+    per window the sample falls in.
+    """
     hx, hy = probes_to_xy(x, y, cfg.x_angle, cfg.y_angle)
     spec = full_spectrum(hx, hy, sample_rate)
-    speed = cfg.speed if cfg.speed is not None else running_speed(t, phase)
-    c1 = np.exp(-1j * phase)
-    c2 = c1 * c1
-    v1x, v1y = synchronous_vector(x, phase, 1, carrier=c1), synchronous_vector(y, phase, 1, carrier=c1)
-    v2x, v2y = synchronous_vector(x, phase, 2, carrier=c2), synchronous_vector(y, phase, 2, carrier=c2)
-    # forward/backward 1X from the horizontal/vertical orbit
-    z = hx + 1j * hy
-    fwd1 = abs(synchronous_vector(z, phase, 1, real=False, carrier=c1))
-    bwd1 = abs(synchronous_vector(z, -phase, 1, real=False, carrier=np.conj(c1)))
+    if cfg.speed is not None:
+        speed = cfg.speed
+    elif unwrapped is not None and len(t) > 1:
+        speed = float((unwrapped[-1] - unwrapped[0]) / (t[-1] - t[0]) / (2 * math.pi))
+    else:
+        speed = running_speed(t, phase)
+    c1 = np.exp(-1j * phase) if carrier is None else carrier
+    # The keyphasor vectors (synchronous_vector's Hann-weighted projection) of every signal share
+    # the weighted carriers: sum(w (s - mean s) c) = dot(s, w c) - mean(s) sum(w c).
+    w = hann(len(x))
+    sw = float(w.sum())
+    wc1 = w * c1
+    wc2 = wc1 * c1
+    s1, s2 = complex(wc1.sum()), complex(wc2.sum())
+    mean_x, mean_y = float(x.mean()), float(y.mean())
+
+    def vector(sig: np.ndarray, mean: float, wc: np.ndarray, swc: complex) -> complex:
+        return complex(2.0 * (np.dot(sig, wc) - mean * swc) / sw)
+
+    v1x, v1y = vector(x, mean_x, wc1, s1), vector(y, mean_y, wc1, s1)
+    v2x, v2y = vector(x, mean_x, wc2, s2), vector(y, mean_y, wc2, s2)
+    # forward/backward 1X from the horizontal/vertical orbit z = hx + i hy
     mx, my = float(hx.mean()), float(hy.mean())
+    z = hx + 1j * hy
+    zm = complex(mx, my)
+    fwd1 = abs((np.dot(z, wc1) - zm * s1) / sw)
+    bwd1 = abs((np.dot(z, np.conj(wc1)) - zm * s1.conjugate()) / sw)
     ecc = math.hypot(mx, my) / cfg.clearance if cfg.clearance else float("nan")
-    ecc_max = float(np.max(np.hypot(hx, hy))) / cfg.clearance if cfg.clearance else float("nan")
+    ecc_max = math.sqrt(float(np.max(hx * hx + hy * hy))) / cfg.clearance if cfg.clearance else float("nan")
     # Largest sub-synchronous component, forward or backward, from 0.05 X (and
     # 3 bins) up to 0.95 X, staying 3 bins clear of 1X: the Hann main lobe is
     # +-2 bins wide, so closer bins hold 1X leakage, not another component.
@@ -289,6 +312,46 @@ class StateTracker:
         self.__init__(self.n)
 
 
+class RollingWindow:
+    """The last ``cap`` samples of named columns, always contiguous, without re-copying on append.
+
+    Every sample is stored twice, at ``i`` and ``i + cap`` of a ``2 cap`` buffer, so the newest
+    ``cap`` samples are one slice whatever the write position (the mirrored ring buffer).
+    """
+
+    def __init__(self, cap: int, dtypes: dict[str, type]) -> None:
+        self.cap = cap
+        self.size = 0
+        self._w = 0
+        self._buf = {k: np.empty(2 * cap, dtype=dt) for k, dt in dtypes.items()}
+
+    def append(self, **columns: np.ndarray) -> None:
+        """Add samples (every column the same length)."""
+        m = len(next(iter(columns.values())))
+        cap, w = self.cap, self._w
+        for name, v in columns.items():
+            b = self._buf[name]
+            if m >= cap:
+                b[:cap] = v[-cap:]
+                b[cap:] = v[-cap:]
+                continue
+            first = min(m, cap - w)
+            b[w:w + first] = v[:first]
+            b[w + cap:w + cap + first] = v[:first]
+            if first < m:
+                b[:m - first] = v[first:]
+                b[cap:cap + m - first] = v[first:]
+        self._w = 0 if m >= cap else (w + m) % cap
+        self.size = min(cap, self.size + m)
+
+    def view(self, name: str) -> np.ndarray:
+        """The newest ``size`` samples of a column, oldest first (a read-only view)."""
+        start = (self._w - self.size) % self.cap
+        v = self._buf[name][start:start + self.size]
+        v.flags.writeable = False
+        return v
+
+
 #: Highest sample rate a stream may claim, Hz (10 MHz: beyond any proximity-probe DAQ).
 MAX_SAMPLE_RATE = 1e7
 #: Most samples one window may hold (memory is bounded by this, not by the rate a stream claims).
@@ -313,10 +376,9 @@ class PlaneAnalyzer:
         self.reports = 0
 
     def _clear(self) -> None:
-        self._t = np.empty(0)
-        self._x = np.empty(0)
-        self._y = np.empty(0)
-        self._p = np.empty(0)
+        self._ring: RollingWindow | None = None
+        self._last_phase: float | None = None
+        self._last_angle = 0.0
         self._since = 0
 
     @property
@@ -347,7 +409,7 @@ class PlaneAnalyzer:
             return
         if n >= 2:
             dts = np.diff(block.t)
-            dt = float(np.median(dts))
+            dt = float(block.t[-1] - block.t[0]) / (n - 1)  # regular sampling: the mean step is the step
             if dt <= 0 or np.any(np.abs(dts - dt) > 1e-6 * dt + 1e-12):
                 self._clear()
                 yield StreamEvent(2, f"{self.name}: irregular sample times in the block at t = {t_abs:.6g} s; "
@@ -396,18 +458,23 @@ class PlaneAnalyzer:
 
     def _append(self, t, x, y, p) -> None:
         cap = self.window_samples
-        self._t = np.concatenate((self._t, t))[-cap:]
-        self._x = np.concatenate((self._x, x))[-cap:]
-        self._y = np.concatenate((self._y, y))[-cap:]
-        self._p = np.concatenate((self._p, p))[-cap:]
+        if self._ring is None or self._ring.cap != cap:
+            self._ring = RollingWindow(cap, {"t": float, "x": float, "y": float, "p": float, "c": complex, "u": float})
+        # the shaft angle unwrapped sample by sample, so the window's speed is one difference
+        prev = p[0] if self._last_phase is None else self._last_phase
+        steps = np.mod(np.diff(p, prepend=prev) + math.pi, 2 * math.pi) - math.pi
+        u = self._last_angle + np.cumsum(steps)
+        self._last_phase, self._last_angle = float(p[-1]), float(u[-1])
+        self._ring.append(t=t, x=x, y=y, p=p, c=np.exp(-1j * p), u=u)
         self._since += len(t)
 
     def _maybe_report(self) -> Iterator[WindowReport]:
         n, hop = self.window_samples, self.hop_samples
-        if len(self._t) < n or self._since < hop:
+        if self._ring is None or self._ring.size < n or self._since < hop:
             return
         self._since = 0
-        feats, spec = window_features(self._t, self._x, self._y, self._p, self.sample_rate, self.cfg)
+        w = self._ring.view
+        feats, spec = window_features(w("t"), w("x"), w("y"), w("p"), self.sample_rate, self.cfg, w("c"), w("u"))
         cand = classify(feats, self.cfg)
         state = self.tracker.update(cand)
         level = STATE_LEVEL[state]

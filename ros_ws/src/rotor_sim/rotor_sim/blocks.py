@@ -79,13 +79,9 @@ class ProbeBlock:
 
 
 def pack(t: np.ndarray, x: np.ndarray, y: np.ndarray, phase: np.ndarray) -> bytes:
-    """Point data of a block (``width * POINT_STEP`` bytes)."""
-    pts = np.empty(len(t), dtype=POINT_DTYPE)
-    pts["t"] = t
-    pts["x"] = x
-    pts["y"] = y
-    pts["phase"] = phase
-    if not np.all(np.isfinite(pts.view("<f8"))):
+    """Point data of a block (``width * POINT_STEP`` bytes): rows of little-endian (t, x, y, phase)."""
+    pts = np.stack((t, x, y, phase), axis=1).astype("<f8", copy=False)  # C order: the POINT_DTYPE layout
+    if not np.isfinite(pts).all():
         raise BlockFormatError("refusing to pack non-finite samples")
     return pts.tobytes()
 

@@ -24,6 +24,10 @@ Rotation: the shaft turns counter-clockwise (from -y towards +x), shaft angle
 the paper's ``omega t``.  The unbalance force follows from the mass centre at
 ``r_c + u (sin theta, -cos theta)``, so a speed ramp adds the ``alpha`` terms
 and at constant speed it is exactly the right-hand side of Eqs. (10)-(11).
+
+Parameters reach the compiled kernel as one float64 array made by
+:func:`pack_params` and indexed by the ``P_*`` constants, so there is one
+place where :class:`~rotor_sim.params.RotorParams` becomes kernel input.
 """
 
 from __future__ import annotations
@@ -33,9 +37,27 @@ import math
 import numpy as np
 from numba import njit
 
+from .params import BearingModel, RotorParams
+
 #: Model codes passed to the kernels.
 UNCAVITATED = 0
 CAVITATED = 1
+
+_MODEL_CODE = {BearingModel.UNCAVITATED: UNCAVITATED, BearingModel.CAVITATED: CAVITATED}
+
+#: Slots of the packed parameter array built by :func:`pack_params` (float64).
+#: The kernels read these, never a list of positional numbers, so every caller
+#: hands them exactly the same derived values.
+P_MASS = 0  #: disc mass per bearing m, kg
+P_STIFFNESS = 1  #: shaft stiffness k, N/m
+P_MASS_UNBALANCE = 2  #: unbalance mass moment m u, kg m
+P_BEARING_COEFFICIENT = 3  #: mu R L (L/c)^2, N s
+P_CLEARANCE = 4  #: radial clearance c, m
+P_SUPPLY_FORCE = 5  #: 2 R L p0 (cavitated model only), N
+P_STATIC_LOAD = 6  #: static load per bearing W = m g, N
+P_WALL_ECCENTRICITY = 7  #: eccentricity ratio treated as wall contact, dimensionless
+P_MODEL = 8  #: :data:`UNCAVITATED` or :data:`CAVITATED`, stored as a float
+N_PARAMS = 9
 
 #: Status codes returned by :func:`rk4_integrate`.
 STATUS_OK = 0
@@ -46,6 +68,44 @@ STATE_NAMES = ("xc", "vxc", "yc", "vyc", "xj", "yj")
 STATE_SIZE = 6
 
 _PI = math.pi
+
+
+def model_code(bearing: BearingModel | str) -> int:
+    """Kernel code (:data:`UNCAVITATED` or :data:`CAVITATED`) of a bearing model name."""
+    return _MODEL_CODE[BearingModel.parse(bearing)]
+
+
+def pack_params(params: RotorParams, bearing: BearingModel | str) -> np.ndarray:
+    """The parameters the kernels need, as one float64 array.
+
+    This is the only place that turns :class:`~rotor_sim.params.RotorParams`
+    into kernel inputs, so derived values (``m u``, ``m g``, the bearing
+    coefficient) are computed once and the same way for every caller.
+
+    Parameters
+    ----------
+    params : RotorParams
+        Physical parameters, SI (``speed`` is not packed: the shaft speed
+        reaches the kernel through the speed law, see :func:`rk4_integrate`).
+    bearing : BearingModel or str
+        Fluid-film model.
+
+    Returns
+    -------
+    ndarray, shape (N_PARAMS,), float64
+        Indexed by the ``P_*`` constants of this module (units there).
+    """
+    p = np.empty(N_PARAMS, dtype=np.float64)
+    p[P_MASS] = params.mass
+    p[P_STIFFNESS] = params.stiffness
+    p[P_MASS_UNBALANCE] = params.mass * params.unbalance
+    p[P_BEARING_COEFFICIENT] = params.bearing_coefficient
+    p[P_CLEARANCE] = params.clearance
+    p[P_SUPPLY_FORCE] = params.supply_force
+    p[P_STATIC_LOAD] = params.static_load
+    p[P_WALL_ECCENTRICITY] = params.wall_eccentricity
+    p[P_MODEL] = model_code(bearing)
+    return p
 
 
 @njit(cache=True, inline="always")
@@ -149,7 +209,14 @@ def fluid_force(xj, yj, vxj, vyj, omega, model, coef, c, supply_force):
 
 @njit(cache=True, inline="always")
 def _rhs(xc, vxc, yc, vyc, xj, yj, theta, omega, alpha, model, m, k, mu_u, coef, c, supply_force, weight, wall2):
-    """Right-hand side of Eqs. (10)-(13); last value is False at the wall."""
+    """Right-hand side of Eqs. (10)-(13) at shaft angle ``theta`` (rad).
+
+    Takes scalars, not the packed array: :func:`rk4_integrate` unpacks the
+    parameters once outside its loop (``mu_u = m u`` in kg m, ``weight = m g``
+    in N, ``wall2`` the squared wall eccentricity ratio; the rest as in
+    :func:`film_coefficients`).  Returns ``(vxc, axc, vyc, ayc, vxj, vyj, ok)``
+    in m/s and m/s^2; ``ok`` is False when the journal is at the wall.
+    """
     s = math.sin(theta)
     co = math.cos(theta)
     sx = k * (xc - xj)
@@ -170,35 +237,15 @@ def _rhs(xc, vxc, yc, vyc, xj, yj, theta, omega, alpha, model, m, k, mu_u, coef,
 
 
 @njit(cache=True)
-def rk4_integrate(
-    y,
-    t_origin,
-    i0,
-    n_steps,
-    dt,
-    t_ref,
-    theta_ref,
-    omega_ref,
-    alpha,
-    model,
-    m,
-    k,
-    unbalance,
-    coef,
-    c,
-    supply_force,
-    weight,
-    wall_eccentricity,
-    stride,
-    out,
-    out_t,
-):
+def rk4_integrate(y, p, t_origin, i0, n_steps, dt, t_ref, theta_ref, omega_ref, alpha, stride, out, out_t):
     """Advance ``y`` by up to ``n_steps`` classical RK4 steps (the paper's ode4).
 
     Parameters
     ----------
     y : ndarray, shape (6,)
         State at step ``i0``; overwritten with the last good state.
+    p : ndarray, shape (N_PARAMS,)
+        Physical parameters and bearing model from :func:`pack_params`.
     t_origin : float
         Time of step 0, s; step ``i`` is at ``t_origin + i * dt`` (times are
         computed from the step index, never accumulated).
@@ -210,13 +257,10 @@ def rk4_integrate(
         Step, s.
     t_ref, theta_ref, omega_ref, alpha : float
         Speed law: ``omega(t) = omega_ref + alpha (t - t_ref)`` rad/s and the
-        shaft angle ``theta`` of the module docstring (rad, rad/s, rad/s^2).
-    model : int
-        :data:`UNCAVITATED` or :data:`CAVITATED`.
-    m, k, unbalance, coef, c, supply_force, weight : float
-        kg, N/m, m, N s, m, N, N (see :class:`rotor_sim.params.RotorParams`).
-    wall_eccentricity : float
-        Stop when any RK4 stage has eps >= this.
+        shaft angle ``theta`` of the module docstring (s, rad, rad/s,
+        rad/s^2).  It is kept apart from ``p`` because the simulation
+        re-references it at every ramp chunk while ``p`` only changes with
+        the parameters.
     stride : int
         Write the state to ``out`` after every step whose global index is a
         multiple of ``stride``.
@@ -228,10 +272,24 @@ def rk4_integrate(
     Returns
     -------
     tuple of int
-        ``(status, steps_done, samples_written)``.
+        ``(status, steps_done, samples_written)``; the step stops early with
+        :data:`STATUS_WALL` when any RK4 stage has
+        eps >= ``p[P_WALL_ECCENTRICITY]`` and with :data:`STATUS_NONFINITE`
+        when the new state is not finite.
     """
+    # Unpack into locals once: y and out are written inside the loop and may
+    # alias p as far as the compiler knows, so reads of p[...] there could not
+    # be hoisted out of the loop.
+    m = p[P_MASS]
+    k = p[P_STIFFNESS]
+    mu_u = p[P_MASS_UNBALANCE]
+    coef = p[P_BEARING_COEFFICIENT]
+    c = p[P_CLEARANCE]
+    supply_force = p[P_SUPPLY_FORCE]
+    weight = p[P_STATIC_LOAD]
+    wall_eccentricity = p[P_WALL_ECCENTRICITY]
+    model = int(p[P_MODEL])
     wall2 = wall_eccentricity * wall_eccentricity
-    mu_u = m * unbalance
     h = dt
     h2 = 0.5 * dt
     h6 = dt / 6.0
@@ -304,38 +362,3 @@ def rk4_integrate(
             out_t[written] = t_origin + (i + 1) * h
             written += 1
     return STATUS_OK, n_steps, written
-
-
-def journal_velocity(state, theta: float, omega: float, alpha: float, model: int, params) -> tuple[float, float]:
-    """Journal velocity (m/s) implied by Eqs. (12)-(13) at ``state`` (for outputs and tests)."""
-    d = _rhs_py(state, theta, omega, alpha, model, params)
-    return d[4], d[5]
-
-
-def _rhs_py(state, theta, omega, alpha, model, params):
-    y = np.asarray(state, dtype=np.float64)
-    res = _rhs_jit(
-        y[0], y[1], y[2], y[3], y[4], y[5], theta, omega, alpha, model,
-        params.mass, params.stiffness, params.mass * params.unbalance, params.bearing_coefficient,
-        params.clearance, params.supply_force, params.static_load, params.wall_eccentricity ** 2,
-    )
-    return res
-
-
-@njit(cache=True)
-def _rhs_jit(xc, vxc, yc, vyc, xj, yj, theta, omega, alpha, model, m, k, mu_u, coef, c, supply_force, weight, wall2):
-    return _rhs(xc, vxc, yc, vyc, xj, yj, theta, omega, alpha, model, m, k, mu_u, coef, c, supply_force, weight, wall2)
-
-
-def derivatives(state, t: float, params, model: int) -> np.ndarray:
-    """State derivative at constant speed (``theta = omega t``), for tests and tools.
-
-    Returns
-    -------
-    ndarray, shape (6,)
-        ``[vxc, axc, vyc, ayc, vxj, vyj]``; raises ValueError at the wall.
-    """
-    res = _rhs_py(state, params.omega * t, params.omega, 0.0, model, params)
-    if not res[6]:
-        raise ValueError("journal at or beyond the wall")
-    return np.array(res[:6])

@@ -70,7 +70,7 @@ PARAMETERS: dict[str, ParamSpec] = {
     "unbalance": spec("m", "disc static unbalance u (eccentricity of the mass centre)", 0.0, 1e-2),
     "journal_radius": spec("m", "journal radius R", 0.0, 10.0, lo_open=True),
     "bearing_length": spec("m", "bearing length L", 0.0, 10.0, lo_open=True),
-    "viscosity": spec("Pa s", "lubricant dynamic viscosity mu", 0.0, 100.0, lo_open=True),
+    "viscosity": spec("Pa s", "lubricant dynamic viscosity mu", 0.0, 1e4, lo_open=True),
     "speed": spec("Hz", "shaft speed (omega / 2 pi)", 0.0, 2000.0),
     "clearance": spec("m", "radial bearing clearance c", 0.0, 1e-2, lo_open=True),
     "supply_pressure": spec("Pa", "oil supply pressure p0 (cavitated model only)", 0.0, 1e8),

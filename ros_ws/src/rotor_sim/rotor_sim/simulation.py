@@ -21,8 +21,6 @@ from .params import BearingModel, RotorParams
 
 log = logging.getLogger(__name__)
 
-_MODEL_CODE = {BearingModel.UNCAVITATED: model.UNCAVITATED, BearingModel.CAVITATED: model.CAVITATED}
-
 
 def whole_ratio(ratio: float) -> int | None:
     """``round(ratio)`` when ``ratio`` is a whole number >= 1 (to 1e-6 relative), else None."""
@@ -117,8 +115,7 @@ class RotorSimulation:
         params.validate()
         self.bearing = BearingModel.parse(bearing)
         self.dt = float(dt)
-        self._params = params
-        self._model = _MODEL_CODE[self.bearing]
+        self._use_params(params)
         self.reset()
 
     # -- state ---------------------------------------------------------------
@@ -180,6 +177,11 @@ class RotorSimulation:
         return self._alpha != 0.0
 
     # -- runtime changes -----------------------------------------------------
+    def _use_params(self, params: RotorParams) -> None:
+        """Adopt ``params`` and pack them for the kernel once, not at every :meth:`advance`."""
+        self._params = params
+        self._packed = model.pack_params(params, self.bearing)
+
     def set_params(self, params: RotorParams) -> None:
         """Change physical parameters from now on; the state is kept.
 
@@ -188,7 +190,7 @@ class RotorSimulation:
         """
         params.validate()
         old = self._params
-        self._params = params
+        self._use_params(params)
         if params.speed != old.speed:
             self.set_speed(params.speed, 0.0)
 
@@ -215,7 +217,7 @@ class RotorSimulation:
             self._omega_ref = self._omega_target
         else:
             self._alpha = math.copysign(self._ramp_rate, self._omega_target - self._omega_ref)
-        self._params = RotorParams.from_flat({**self._params.to_flat(), "speed": speed_hz})
+        self._use_params(RotorParams.from_flat({**self._params.to_flat(), "speed": speed_hz}))
 
     def _ramp_steps_left(self) -> int:
         """Whole steps until the ramp reaches its target; re-times the ramp to land on a step."""
@@ -238,8 +240,10 @@ class RotorSimulation:
         (the same error is kept in :attr:`error`; further calls return nothing
         until :meth:`reset`).
         """
-        if n_steps < 0 or stride < 1:
-            raise ValueError("n_steps must be >= 0 and stride >= 1")
+        if n_steps < 0:
+            raise ParameterError("n_steps", f"must be >= 0, got {n_steps!r}")
+        if stride < 1:
+            raise ParameterError("stride", f"must be >= 1 step, got {stride!r}")
         cap = n_steps // stride + 1
         out = np.empty((cap, model.STATE_SIZE))
         out_t = np.empty(cap)
@@ -251,12 +255,9 @@ class RotorSimulation:
             chunk = n_steps - done
             if self._alpha != 0.0:
                 chunk = min(chunk, self._ramp_steps_left())
-            p = self._params
             status, steps, w = model.rk4_integrate(
-                self.state, 0.0, self.step_index, chunk, self.dt,
-                self._t_ref, self._theta_ref, self._omega_ref, self._alpha, self._model,
-                p.mass, p.stiffness, p.unbalance, p.bearing_coefficient, p.clearance,
-                p.supply_force, p.static_load, p.wall_eccentricity, stride,
+                self.state, self._packed, 0.0, self.step_index, chunk, self.dt,
+                self._t_ref, self._theta_ref, self._omega_ref, self._alpha, stride,
                 out[written:], out_t[written:],
             )
             ts = out_t[written:written + w]

@@ -116,7 +116,7 @@ def full_spectrum(x: np.ndarray, y: np.ndarray, sample_rate: float) -> FullSpect
     nh = n // 2 + 1
     freq = np.arange(nh) * (sample_rate / n)
     zp = z[:nh]
-    zm = np.conj(z[(-np.arange(nh)) % n])  # conj(Z[-k])
+    zm = np.conj(np.concatenate((z[:1], z[:0:-1]))[:nh])  # conj(Z[-k]): Z[0], Z[n-1], Z[n-2], ...
     fwd = np.abs(zp)
     bwd = np.abs(zm)
     xs = np.abs(zp + zm)  # 2 |X[k]| / gain: one-sided amplitude

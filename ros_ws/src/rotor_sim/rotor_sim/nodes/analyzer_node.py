@@ -21,11 +21,12 @@ from . import ros_common as rc
 from .base import RotorSimNode, StartupError, run_node
 from ..analysis import AnalysisConfig, PlaneAnalyzer, StreamEvent, WindowReport
 from ..blocks import BlockFormatError, FRAMES
+from ..msgdecode import MessageDecoder
 from ..cases import resolve_run
 from ..errors import ParameterError
 
 SPECTRUM_FIELDS = ("frequency", "forward", "backward", "x_power", "y_power")
-#: Scalar features published as std_msgs/Float64 on analysis/<plane>/<name>.
+#: Scalar features published as std_msgs/Float64 on analysis/<plane>/<name> (plottable by name anywhere).
 SCALARS = ("speed", "amp_1x_x", "phase_1x_x", "amp_1x_y", "phase_1x_y", "amp_2x_x", "phase_2x_x", "amp_2x_y",
            "phase_2x_y", "forward_1x", "backward_1x", "pk_pk_x", "pk_pk_y", "mean_x", "mean_y", "eccentricity",
            "eccentricity_max", "sub_frequency", "sub_amplitude", "sub_ratio")
@@ -63,6 +64,8 @@ class AnalyzerNode(RotorSimNode):
             rc.ParamDef("probe.y_angle", d.y_angle, "Y probe angle from vertical towards +x, deg (as the simulator's)"),
             rc.ParamDef("stale_timeout", 2.0, "wall seconds without a block before a plane is STALE", constraints="> 0"),
             rc.ParamDef("best_effort", False, "subscribe best effort (to match a best-effort publisher)"),
+            rc.ParamDef("spectrum_rate", 1.0, "spectra published per second of signal, Hz; 0 = none",
+                        constraints="0 to update_rate"),
         ])
         self.check_overrides()  # before any side effect (files, publishers)
         v = self.params.value
@@ -84,6 +87,10 @@ class AnalyzerNode(RotorSimNode):
             planes = list(v("planes"))
             if not planes or any(not p or "/" in p for p in planes) or len(set(planes)) != len(planes):
                 raise ParameterError("planes", f"expected distinct plane names such as disc, journal; got {planes}")
+            rate = v("spectrum_rate")
+            if not (math.isfinite(rate) and 0 <= rate <= cfg.update_rate):
+                raise ParameterError("spectrum_rate", f"{rate:g} Hz is out of range: must be in [0, update_rate]")
+            self.spectrum_period = 1.0 / rate if rate else 0.0
             self.stale_timeout = v("stale_timeout")
             if not self.stale_timeout > 0:
                 raise ParameterError("stale_timeout", f"{self.stale_timeout:g} s is out of range: must be > 0")
@@ -92,10 +99,13 @@ class AnalyzerNode(RotorSimNode):
         self.cfg = cfg
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=rc.PROBE_QOS.depth,
                          reliability=ReliabilityPolicy.BEST_EFFORT if v("best_effort") else ReliabilityPolicy.RELIABLE)
+        self.decoder = MessageDecoder()
         self.planes = {}
         for p in planes:
             st = _PlaneState(PlaneAnalyzer(p, cfg))
-            st.sub = self.create_subscription(PointCloud2, f"probes/{p}", lambda m, p=p: self._on_block(p, m), qos)
+            # serialized: decoding the block straight to arrays costs a tenth of rclpy's message objects
+            st.sub = self.create_subscription(PointCloud2, f"probes/{p}", lambda m, p=p: self._on_block(p, m), qos,
+                                              raw=True)
             st.pub_spec = rc.quiet_publisher(self, PointCloud2, f"analysis/{p}/spectrum", rc.STATE_QOS)
             st.pub_state = rc.quiet_publisher(self, String, f"analysis/{p}/state", rc.STATE_QOS)
             st.pub_scalar = {n: rc.quiet_publisher(self, Float64, f"analysis/{p}/{n}", rc.STATE_QOS) for n in SCALARS}
@@ -108,12 +118,12 @@ class AnalyzerNode(RotorSimNode):
         )
 
     # -- input ------------------------------------------------------------------------
-    def _on_block(self, plane: str, msg: PointCloud2) -> None:
+    def _on_block(self, plane: str, data: bytes) -> None:
         self.activity += 1
         st = self.planes[plane]
         st.received = True
         try:
-            block = rc.block_from_msg(msg)
+            block = self.decoder.probe_block(data)
         except BlockFormatError as exc:
             self._event(plane, StreamEvent(2, f"{plane}: malformed block ({exc}); dropped", float("nan")))
             return
@@ -143,10 +153,15 @@ class AnalyzerNode(RotorSimNode):
         st.report = rep
         f = rep.features
         stamp = int(round(f.t_end * 1e9))
-        spec = rep.spectrum
-        cols = (spec.frequency, spec.forward, spec.backward, spec.normalized_power("x"), spec.normalized_power("y"))
-        data = np.ascontiguousarray(np.column_stack(cols), dtype="<f8").tobytes()
-        st.pub_spec.publish(rc.float64_cloud(stamp, FRAMES.get(plane, plane), SPECTRUM_FIELDS, data, len(spec.frequency)))
+        frame = FRAMES.get(plane, plane)
+        # spectra (about 200 kB each) at most spectrum_rate per second of signal, data-driven like the reports
+        if self.spectrum_period and f.t_end - st.last_spectrum >= self.spectrum_period - 0.5 / self.cfg.update_rate:
+            st.last_spectrum = f.t_end
+            spec = rep.spectrum
+            cols = (spec.frequency, spec.forward, spec.backward, spec.normalized_power("x"),
+                    spec.normalized_power("y"))
+            data = np.ascontiguousarray(np.column_stack(cols), dtype="<f8").tobytes()
+            st.pub_spec.publish(rc.float64_cloud(stamp, frame, SPECTRUM_FIELDS, data, len(spec.frequency)))
         for name, pub in st.pub_scalar.items():
             value = getattr(f, name)
             if math.isfinite(value):  # never publish NaN (e.g. eccentricity without a clearance)
@@ -207,6 +222,7 @@ class _PlaneState:
     pub_spec: object = None
     pub_state: object = None
     pub_scalar: dict = dataclasses.field(default_factory=dict)
+    last_spectrum: float = -math.inf
     report: WindowReport | None = None
     event: StreamEvent | None = None
     event_until: float = 0.0

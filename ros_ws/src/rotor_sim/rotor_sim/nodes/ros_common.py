@@ -9,6 +9,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any, Iterable
@@ -203,14 +204,22 @@ def time_ns(stamp: Time) -> int:
     return blocks.stamp_to_ns(stamp.sec, stamp.nanosec)
 
 
+@functools.lru_cache(maxsize=64)
+def _float64_fields(names: tuple[str, ...]) -> tuple[PointField, ...]:
+    # built once per layout: constructing PointFields costs more than the rest of a block message
+    return tuple(PointField(name=n, offset=i * 8, datatype=PointField.FLOAT64, count=1) for i, n in enumerate(names))
+
+
 def float64_cloud(stamp_ns: int, frame_id: str, names: tuple[str, ...], data: bytes, width: int) -> PointCloud2:
     """An unorganised PointCloud2 whose points are ``len(names)`` little-endian float64 fields."""
     msg = PointCloud2()
-    msg.header.stamp = time_msg(stamp_ns)
+    sec, nsec = blocks.ns_to_stamp(stamp_ns)
+    msg.header.stamp.sec = sec
+    msg.header.stamp.nanosec = nsec
     msg.header.frame_id = frame_id
     msg.height = 1
     msg.width = width
-    msg.fields = [PointField(name=n, offset=i * 8, datatype=PointField.FLOAT64, count=1) for i, n in enumerate(names)]
+    msg.fields = list(_float64_fields(tuple(names)))
     msg.is_bigendian = False
     msg.point_step = 8 * len(names)
     msg.row_step = msg.point_step * width
