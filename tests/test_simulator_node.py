@@ -266,3 +266,26 @@ def test_params_file_overrides_the_case(ros_node, tmp_path):
     assert b.x[0] == pytest.approx(0.0, abs=1e-18) and b.y[0] == pytest.approx(-2.0e-6, rel=1e-12)
     assert col.msgs["shaft"][0].velocity[0] == pytest.approx(2 * math.pi * 20.0)
     assert len(b) == 1000 // 20  # case 3 uncavitated: dt 1e-3 s -> 1 kHz, 20 blocks/s
+
+
+@pytest.mark.parametrize("frame", ["", "a", "ab", "abc", "abcd", "rotor_sim/disc_probes", "rotor_sim/journal_probes"])
+@pytest.mark.parametrize("n", [0, 1, 3, 500])
+def test_direct_block_serialization_is_what_rclpy_makes(frame, n):
+    """blocks.serialize (what the simulator publishes) against rclpy's own serializer and deserializer."""
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from rotor_sim.blocks import ProbeBlock, serialize
+    from rotor_sim.nodes.ros_common import block_msg
+
+    t = np.arange(n) * 1e-4
+    b = ProbeBlock(123_456_789_012, t, np.sin(t + 1), np.cos(t), np.mod(t * 7, 6.0))
+    ours = serialize(b, frame)
+    ref = serialize_message(block_msg(b, frame))
+    assert len(ours) == len(ref)
+    got, want = deserialize_message(ours, PointCloud2), deserialize_message(ref, PointCloud2)
+    assert (got.header.stamp.sec, got.header.stamp.nanosec, got.header.frame_id) == (123, 456_789_012, frame)
+    for f in ("height", "width", "is_bigendian", "point_step", "row_step", "is_dense"):
+        assert getattr(got, f) == getattr(want, f), f
+    assert [(f.name, f.offset, f.datatype, f.count) for f in got.fields] == \
+        [(f.name, f.offset, f.datatype, f.count) for f in want.fields]
+    assert bytes(got.data) == bytes(want.data)

@@ -19,7 +19,9 @@ the analyzer and the tests use the same definition as the simulator.
 
 from __future__ import annotations
 
+import functools
 import math
+import struct
 from dataclasses import dataclass
 
 import numpy as np
@@ -84,6 +86,65 @@ def pack(t: np.ndarray, x: np.ndarray, y: np.ndarray, phase: np.ndarray) -> byte
     if not np.isfinite(pts).all():
         raise BlockFormatError("refusing to pack non-finite samples")
     return pts.tobytes()
+
+
+class _CdrLayout:
+    """The constant parts of a probe block's CDR (XCDR1, little endian) for one frame id.
+
+    A serialized ``sensor_msgs/PointCloud2`` is: encapsulation header; ``header.stamp`` (int32,
+    uint32); ``frame_id``; height, width; the fields; is_bigendian; point_step, row_step; data;
+    is_dense -- each primitive aligned to its size from the end of the encapsulation header.  Only
+    the stamp, the width, row_step and the data change from block to block, and every alignment
+    is fixed by the frame id, so the rest is computed once here.
+    """
+
+    def __init__(self, frame_id: str) -> None:
+        body = bytearray()
+
+        def align(n: int) -> None:
+            body.extend(b"\0" * ((-len(body)) % n))
+
+        def string(text: str) -> None:
+            raw = text.encode() + b"\0"
+            align(4)
+            body.extend(struct.pack("<I", len(raw)) + raw)
+
+        body.extend(b"\0" * 8)  # the stamp, filled in per block
+        string(frame_id)
+        align(4)
+        self.dims_at = len(body)  # height, width: per block
+        body.extend(b"\0" * 8)
+        body.extend(struct.pack("<I", len(FIELD_NAMES)))
+        for i, name in enumerate(FIELD_NAMES):
+            string(name)
+            align(4)
+            body.extend(struct.pack("<I", i * 8) + bytes([FLOAT64]))
+            align(4)
+            body.extend(struct.pack("<I", 1))
+        body.extend(b"\0")  # is_bigendian = false
+        align(4)
+        self.middle = bytes(body[self.dims_at + 8:])  # fields .. is_bigendian and padding
+        self.frame = bytes(body[8:self.dims_at])
+
+
+@functools.lru_cache(maxsize=64)
+def _layout(frame_id: str) -> _CdrLayout:
+    return _CdrLayout(frame_id)
+
+
+def serialize(block: ProbeBlock, frame_id: str) -> bytes:
+    """A probe block as the serialized (CDR) ``sensor_msgs/PointCloud2`` ROS 2 publishes.
+
+    The same message ``rclpy.serialization.serialize_message`` makes, of the same length (tested
+    by deserializing with rclpy; only padding bytes differ, which Fast-CDR leaves uninitialised
+    and we zero), at a fraction of the cost: the simulator publishes these bytes directly.
+    """
+    lay = _layout(frame_id)
+    data = pack(block.t, block.x, block.y, block.phase)
+    n = len(block)
+    sec, nsec = ns_to_stamp(block.stamp_ns)
+    return b"".join((b"\x00\x01\x00\x00", struct.pack("<iI", sec, nsec), lay.frame, struct.pack("<II", 1, n),
+                     lay.middle, struct.pack("<III", POINT_STEP, POINT_STEP * n, len(data)), data, b"\x01"))
 
 
 def unpack(data: bytes | bytearray | memoryview, fields: list[tuple[str, int, int]], point_step: int,

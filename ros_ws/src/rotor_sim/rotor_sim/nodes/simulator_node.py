@@ -19,7 +19,7 @@ from std_srvs.srv import Trigger
 
 from . import ros_common as rc
 from .base import RotorSimNode, StartupError, run_node
-from ..blocks import FRAMES
+from ..blocks import FRAMES, serialize
 from ..cases import load_table, resolve_run
 from ..errors import ParameterError
 from ..params import PARAMETERS, BearingModel
@@ -226,7 +226,7 @@ class SimulatorNode(RotorSimNode):
         if block is None:
             return False
         for plane, pub in self.pub_planes.items():
-            pub.publish(rc.block_msg(block.planes[plane], FRAMES[plane]))
+            pub.publish(serialize(block.planes[plane], FRAMES[plane]))  # serialized once, by us
         js = JointState()
         last_ns = block.stamp_ns + int(round(block.planes["disc"].t[-1] * 1e9))
         js.header.stamp = rc.time_msg(last_ns)
