@@ -20,7 +20,17 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=20.0)
     a = ap.parse_args()
     bench_env()
-    an = ros2_run("analyzer", "-p", "case:=2", "-p", "window:=1.0", "-p", "update_rate:=10.0", "-r", "__ns:=/bench")
+    an = ros2_run(
+        "analyzer",
+        "-p",
+        "case:=2",
+        "-p",
+        "window:=1.0",
+        "-p",
+        "update_rate:=10.0",
+        "-r",
+        "__ns:=/bench",
+    )
     sim = ros2_run("simulator", "-p", "case:=2", "-p", "time_scale:=1.0", "-r", "__ns:=/bench")
     time.sleep(6.0)  # start-up and the first full window excluded
     c0, t0 = cpu_seconds(an.pid), time.monotonic()
@@ -31,8 +41,10 @@ def main() -> None:
     for p in (sim, an):
         p.wait(timeout=30)
     share = (c1 - c0) / (t1 - t0)
-    print(f"analyzer: 2 planes x 10 kHz, 1 s window, 10 updates/s: CPU {100 * share:.1f} % of one core over "
-          f"{t1 - t0:.0f} s (target <= 10 %) {'ok' if share <= 0.10 else 'FAIL'}")
+    print(
+        f"analyzer: 2 planes x 10 kHz, 1 s window, 10 updates/s: CPU {100 * share:.1f} % of one core over "
+        f"{t1 - t0:.0f} s (target <= 10 %) {'ok' if share <= 0.10 else 'FAIL'}"
+    )
     raise SystemExit(0 if share <= 0.10 else 1)
 
 

@@ -23,10 +23,29 @@ from rotor_sim import bag
 
 def record(minutes: float, compression: str, workdir: Path) -> tuple[float, dict, int]:
     out = workdir / f"bag_{compression}"
-    rec = ros2_run("recorder", "-p", f"output:={out}", "-p", f"compression:={compression}", "-r", "__ns:=/bench")
+    rec = ros2_run(
+        "recorder",
+        "-p",
+        f"output:={out}",
+        "-p",
+        f"compression:={compression}",
+        "-r",
+        "__ns:=/bench",
+    )
     time.sleep(1.0)
-    sim = ros2_run("simulator", "-p", "case:=2", "-p", "time_scale:=1.0", "-p", f"duration:={minutes * 60}",
-                   "-p", "wait_for_subscribers:=1", "-r", "__ns:=/bench")
+    sim = ros2_run(
+        "simulator",
+        "-p",
+        "case:=2",
+        "-p",
+        "time_scale:=1.0",
+        "-p",
+        f"duration:={minutes * 60}",
+        "-p",
+        "wait_for_subscribers:=1",
+        "-r",
+        "__ns:=/bench",
+    )
     c0 = cpu_seconds(rec.pid)
     t0 = time.monotonic()
     sim.wait()
@@ -48,12 +67,17 @@ def main() -> None:
     try:
         share, info, size = record(a.minutes, "zstd", work)
         expect = int(round(a.minutes * 60 * 20))
-        got = {p: info["topics"].get(f"/bench/probes/{p}", {}).get("count", 0) for p in ("disc", "journal")}
+        got = {
+            p: info["topics"].get(f"/bench/probes/{p}", {}).get("count", 0)
+            for p in ("disc", "journal")
+        }
         gaps = sum(len(s["gaps"]) for s in info["probe_streams"].values())
         ok = share <= 0.15 and all(v == expect for v in got.values()) and gaps == 0
-        print(f"recorder, {a.minutes:g} simulated min at time_scale 1: CPU {100 * share:.1f} % of one core "
-              f"(target <= 15 %); blocks {got['disc']}+{got['journal']} of {expect}+{expect}, gaps {gaps}; "
-              f"zstd {size / a.minutes / 1e6:.1f} MB/min {'ok' if ok else 'FAIL'}")
+        print(
+            f"recorder, {a.minutes:g} simulated min at time_scale 1: CPU {100 * share:.1f} % of one core "
+            f"(target <= 15 %); blocks {got['disc']}+{got['journal']} of {expect}+{expect}, gaps {gaps}; "
+            f"zstd {size / a.minutes / 1e6:.1f} MB/min {'ok' if ok else 'FAIL'}"
+        )
         for comp in ("lz4", "none"):
             _, _, size = record(a.size_minutes, comp, work)
             print(f"bag size with {comp}: {size / a.size_minutes / 1e6:.1f} MB per minute")

@@ -72,22 +72,39 @@ def main() -> None:
 
     # 1. as fast as possible, every block received
     expect = int(round(a.sim_seconds * 20))
-    sub = subprocess.Popen([sys.executable, "-c", SUBSCRIBER, "/bench", str(expect)], stdout=subprocess.PIPE, text=True)
+    sub = subprocess.Popen(
+        [sys.executable, "-c", SUBSCRIBER, "/bench", str(expect)],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     assert sub.stdout.readline().strip() == "ready"
     time.sleep(1.0)
-    sim = simulator("-p", "case:=2", "-p", "time_scale:=0.0", "-p", f"duration:={a.sim_seconds}", "-r", "__ns:=/bench")
+    sim = simulator(
+        "-p",
+        "case:=2",
+        "-p",
+        "time_scale:=0.0",
+        "-p",
+        f"duration:={a.sim_seconds}",
+        "-r",
+        "__ns:=/bench",
+    )
     # wall time counts from the first block the subscriber receives to the last
     n_disc, n_journal, gaps, wall = sub.stdout.readline().split()
     sub.wait()
     sim.wait(timeout=60)
     rtf = a.sim_seconds / float(wall)
     complete = int(n_disc) == expect and int(n_journal) == expect and int(gaps) == 0
-    print(f"time_scale 0: {a.sim_seconds:g} s simulated in {float(wall):.2f} s wall = {rtf:.1f} x real time "
-          f"(target >= 50); blocks received {n_disc}+{n_journal} of {expect}+{expect}, gaps {gaps} "
-          f"{'ok' if rtf >= 50 and complete else 'FAIL'}")
+    print(
+        f"time_scale 0: {a.sim_seconds:g} s simulated in {float(wall):.2f} s wall = {rtf:.1f} x real time "
+        f"(target >= 50); blocks received {n_disc}+{n_journal} of {expect}+{expect}, gaps {gaps} "
+        f"{'ok' if rtf >= 50 and complete else 'FAIL'}"
+    )
 
     # 2. real time: CPU share of the simulator, with the same subscriber attached
-    sub = subprocess.Popen([sys.executable, "-c", SUBSCRIBER, "/bench", str(10**9)], stdout=subprocess.PIPE, text=True)
+    sub = subprocess.Popen(
+        [sys.executable, "-c", SUBSCRIBER, "/bench", str(10**9)], stdout=subprocess.PIPE, text=True
+    )
     assert sub.stdout.readline().strip() == "ready"
     sim = simulator("-p", "case:=2", "-p", "time_scale:=1.0", "-r", "__ns:=/bench")
     time.sleep(5.0)  # start-up (imports, JIT cache) excluded
@@ -98,8 +115,10 @@ def main() -> None:
     sim.wait(timeout=30)
     sub.kill()
     share = (c1 - c0) / (t1 - t0)
-    print(f"time_scale 1: simulator CPU {100 * share:.1f} % of one core over {t1 - t0:.0f} s "
-          f"(target <= 10 %) {'ok' if share <= 0.10 else 'FAIL'}")
+    print(
+        f"time_scale 1: simulator CPU {100 * share:.1f} % of one core over {t1 - t0:.0f} s "
+        f"(target <= 10 %) {'ok' if share <= 0.10 else 'FAIL'}"
+    )
 
 
 if __name__ == "__main__":

@@ -49,8 +49,19 @@ def main() -> None:
         "analyzer": ros2_run("analyzer", "-p", "case:=2", "-r", ns),
     }
     time.sleep(1.0)
-    procs["simulator"] = ros2_run("simulator", "-p", "case:=2", "-p", "time_scale:=1.0",
-                                  "-p", f"duration:={a.minutes * 60}", "-p", "wait_for_subscribers:=2", "-r", ns)
+    procs["simulator"] = ros2_run(
+        "simulator",
+        "-p",
+        "case:=2",
+        "-p",
+        "time_scale:=1.0",
+        "-p",
+        f"duration:={a.minutes * 60}",
+        "-p",
+        "wait_for_subscribers:=2",
+        "-r",
+        ns,
+    )
     samples: dict[str, list[tuple[float, float]]] = {n: [] for n in procs}
     t0 = time.monotonic()
     c0 = cpu_seconds(procs["recorder"].pid)
@@ -78,14 +89,21 @@ def main() -> None:
             slope = float(np.polyfit(arr[:, 0], arr[:, 1], 1)[0]) if len(arr) > 2 else float("nan")
             flat = abs(slope) <= TARGET_MB_PER_MIN
             ok &= flat
-            print(f"{name:9s} RSS {pts[0][1]:6.1f} -> {pts[-1][1]:6.1f} MB over {pts[-1][0]:.1f} min; "
-                  f"growth after the first minute {slope:+.3f} MB/min (target <= {TARGET_MB_PER_MIN}) "
-                  f"{'ok' if flat else 'FAIL'}")
+            print(
+                f"{name:9s} RSS {pts[0][1]:6.1f} -> {pts[-1][1]:6.1f} MB over {pts[-1][0]:.1f} min; "
+                f"growth after the first minute {slope:+.3f} MB/min (target <= {TARGET_MB_PER_MIN}) "
+                f"{'ok' if flat else 'FAIL'}"
+            )
         expect = int(round(a.minutes * 60 * 20))
-        got = {p: info["topics"].get(f"/soak/probes/{p}", {}).get("count", 0) for p in ("disc", "journal")}
-        print(f"recorder CPU {100 * (c1 - c0) / (t1 - t0):.1f} % of one core; default recording "
-              f"{size / a.minutes / 1e6:.1f} MB per simulated minute ({len(info['topics'])} topics); blocks "
-              f"{got['disc']}+{got['journal']} of {expect}+{expect}; bag intact: {info['integrity']['ok']}")
+        got = {
+            p: info["topics"].get(f"/soak/probes/{p}", {}).get("count", 0)
+            for p in ("disc", "journal")
+        }
+        print(
+            f"recorder CPU {100 * (c1 - c0) / (t1 - t0):.1f} % of one core; default recording "
+            f"{size / a.minutes / 1e6:.1f} MB per simulated minute ({len(info['topics'])} topics); blocks "
+            f"{got['disc']}+{got['journal']} of {expect}+{expect}; bag intact: {info['integrity']['ok']}"
+        )
         ok &= info["integrity"]["ok"] and all(v == expect for v in got.values())
         print("soak: ok" if ok else "soak: FAIL")
     finally:

@@ -16,8 +16,12 @@ def cpu_seconds(pid: int) -> float:
 
 def ros2_run(exe: str, *ros_args: str) -> subprocess.Popen:
     """``ros2 run rotor_sim EXE --ros-args ...`` with its output kept quiet."""
-    return subprocess.Popen([shutil.which("ros2"), "run", "rotor_sim", exe, "--ros-args", *ros_args],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [shutil.which("ros2"), "run", "rotor_sim", exe, "--ros-args", *ros_args],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def bench_env() -> None:

@@ -52,8 +52,10 @@ def _run(args):
             print(f"{USAGE}\nros2 run: error: unrecognized option {opt}", file=sys.stderr)
             return 2
     if len(args) < 2:
-        print(f"{USAGE}\nros2 run: error: the following arguments are required: package_name, executable_name",
-              file=sys.stderr)
+        print(
+            f"{USAGE}\nros2 run: error: the following arguments are required: package_name, executable_name",
+            file=sys.stderr,
+        )
         return 2
     package, executable, rest = args[0], args[1], args[2:]
     try:
@@ -64,7 +66,11 @@ def _run(args):
     try:
         pkg_prefix = get_package_prefix(package)
     except PackageNotFoundError:
-        hint = "" if os.environ.get("AMENT_PREFIX_PATH") else " (AMENT_PREFIX_PATH is empty: source scripts/env.sh)"
+        hint = (
+            ""
+            if os.environ.get("AMENT_PREFIX_PATH")
+            else " (AMENT_PREFIX_PATH is empty: source scripts/env.sh)"
+        )
         print(f"Package '{package}' not found{hint}", file=sys.stderr)
         return 1
     path = os.path.join(pkg_prefix, "lib", package, executable)
@@ -74,6 +80,7 @@ def _run(args):
     argv = [path] + rest
     if prefix:
         import shlex
+
         argv = shlex.split(prefix) + argv
     sys.stdout.flush()
     if package != OWN_PACKAGE:

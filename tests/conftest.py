@@ -19,7 +19,9 @@ os.environ.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 
-def run_cli(*args: str, timeout: float = 300, env: dict | None = None) -> subprocess.CompletedProcess:
+def run_cli(
+    *args: str, timeout: float = 300, env: dict | None = None
+) -> subprocess.CompletedProcess:
     """Run ``python -m rotor_sim ARGS`` and capture its output."""
     return subprocess.run(
         [sys.executable, "-m", "rotor_sim", *args],

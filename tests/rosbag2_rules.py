@@ -55,9 +55,17 @@ from typing import Any
 import yaml
 
 __all__ = [
-    "Rosbag2DecodeError", "decode_metadata_yaml", "decode_bag_metadata", "decode_serialized_metadata",
-    "decode_qos_profiles", "decode_qos", "to_rclcpp_qos_vector", "read_mcap_metadata", "qos_warnings",
-    "RMW_DURATION_INFINITE", "ENCODE_ORDER",
+    "Rosbag2DecodeError",
+    "decode_metadata_yaml",
+    "decode_bag_metadata",
+    "decode_serialized_metadata",
+    "decode_qos_profiles",
+    "decode_qos",
+    "to_rclcpp_qos_vector",
+    "read_mcap_metadata",
+    "qos_warnings",
+    "RMW_DURATION_INFINITE",
+    "ENCODE_ORDER",
 ]
 
 
@@ -86,41 +94,109 @@ _INT64_MAX = 2**63 - 1
 # rosbag2_storage/src/rosbag2_storage/qos.cpp (anonymous namespace): Foxy-era "infinities"
 # translated to RMW_DURATION_INFINITE by convert<rmw_time_t>::decode
 _FOXY_INFINITES = (
-    (_INT64_MAX // 10**9, _INT64_MAX % 10**9),  # RMW_CYCLONEDDS_FOXY_INFINITE = rmw_time_from_nsec(INT64_MAX)
-    (0x7FFFFFFF, 0xFFFFFFFF),                    # RMW_FASTRTPS_FOXY_INFINITE
-    (0x7FFFFFFF, 0x7FFFFFFF),                    # RMW_CONNEXT_FOXY_INFINITE
+    (
+        _INT64_MAX // 10**9,
+        _INT64_MAX % 10**9,
+    ),  # RMW_CYCLONEDDS_FOXY_INFINITE = rmw_time_from_nsec(INT64_MAX)
+    (0x7FFFFFFF, 0xFFFFFFFF),  # RMW_FASTRTPS_FOXY_INFINITE
+    (0x7FFFFFFF, 0x7FFFFFFF),  # RMW_CONNEXT_FOXY_INFINITE
 )
 
 # rmw/include/rmw/types.h enum values, and the names rmw/src/qos_string_conversions.c maps
 # (rmw_qos_*_policy_from_str: strncmp with the literal's sizeof, i.e. exact, case-sensitive;
 # anything else -> *_UNKNOWN, never an error)
-_HISTORY = {"system_default": 0, "keep_last": 1, "keep_all": 2}                 # UNKNOWN = 3
-_RELIABILITY = {"system_default": 0, "reliable": 1, "best_effort": 2, "best_available": 4}  # UNKNOWN = 3
-_DURABILITY = {"system_default": 0, "transient_local": 1, "volatile": 2, "best_available": 4}  # UNKNOWN = 3
-_LIVELINESS = {"system_default": 0, "automatic": 1, "manual_by_topic": 3, "best_available": 5}  # UNKNOWN = 4
-_HISTORY_UNKNOWN = 3  # RMW_QOS_POLICY_HISTORY_UNKNOWN (last enumerator of rmw_qos_history_policy_e)
+_HISTORY = {"system_default": 0, "keep_last": 1, "keep_all": 2}  # UNKNOWN = 3
+_RELIABILITY = {
+    "system_default": 0,
+    "reliable": 1,
+    "best_effort": 2,
+    "best_available": 4,
+}  # UNKNOWN = 3
+_DURABILITY = {
+    "system_default": 0,
+    "transient_local": 1,
+    "volatile": 2,
+    "best_available": 4,
+}  # UNKNOWN = 3
+_LIVELINESS = {
+    "system_default": 0,
+    "automatic": 1,
+    "manual_by_topic": 3,
+    "best_available": 5,
+}  # UNKNOWN = 4
+_HISTORY_UNKNOWN = (
+    3  # RMW_QOS_POLICY_HISTORY_UNKNOWN (last enumerator of rmw_qos_history_policy_e)
+)
 # v8 (integer) form: names for the numbers, for the decoded result only
 _N_HISTORY = {0: "system_default", 1: "keep_last", 2: "keep_all", 3: "unknown"}
-_N_RELIABILITY = {0: "system_default", 1: "reliable", 2: "best_effort", 3: "unknown", 4: "best_available"}
-_N_DURABILITY = {0: "system_default", 1: "transient_local", 2: "volatile", 3: "unknown", 4: "best_available"}
-_N_LIVELINESS = {0: "system_default", 1: "automatic", 2: "manual_by_node", 3: "manual_by_topic", 4: "unknown",
-                 5: "best_available"}
+_N_RELIABILITY = {
+    0: "system_default",
+    1: "reliable",
+    2: "best_effort",
+    3: "unknown",
+    4: "best_available",
+}
+_N_DURABILITY = {
+    0: "system_default",
+    1: "transient_local",
+    2: "volatile",
+    3: "unknown",
+    4: "best_available",
+}
+_N_LIVELINESS = {
+    0: "system_default",
+    1: "automatic",
+    2: "manual_by_node",
+    3: "manual_by_topic",
+    4: "unknown",
+    5: "best_available",
+}
 # rosbag2_storage/include/rosbag2_storage/qos.hpp: Rosbag2QoS() : rclcpp::QoS(rmw_qos_profile_default.depth)
 _RMW_QOS_PROFILE_DEFAULT_DEPTH = 10
 
 # The order the encoders write keys in (yaml.hpp / qos.cpp ``encode``); rosbag2 looks keys up by
 # name, so order is cosmetic, but it is what a Jazzy bag looks like.
 ENCODE_ORDER = {
-    "bag": ["version", "storage_identifier", "duration", "starting_time", "message_count",
-            "topics_with_message_count", "compression_format", "compression_mode", "relative_file_paths",
-            "files", "custom_data", "ros_distro"],                                # convert<BagMetadata>::encode
-    "topic_information": ["topic_metadata", "message_count"],                    # convert<TopicInformation>::encode
-    "topic_metadata": ["name", "type", "serialization_format", "offered_qos_profiles",
-                       "type_description_hash"],                                  # convert<TopicMetadata>::encode
-    "file": ["path", "starting_time", "duration", "message_count"],              # convert<FileInformation>::encode
-    "qos": ["history", "depth", "reliability", "durability", "deadline", "lifespan", "liveliness",
-            "liveliness_lease_duration", "avoid_ros_namespace_conventions"],      # convert<rclcpp::QoS>::encode
-    "rmw_time": ["sec", "nsec"],                                                   # convert<rmw_time_t>::encode
+    "bag": [
+        "version",
+        "storage_identifier",
+        "duration",
+        "starting_time",
+        "message_count",
+        "topics_with_message_count",
+        "compression_format",
+        "compression_mode",
+        "relative_file_paths",
+        "files",
+        "custom_data",
+        "ros_distro",
+    ],  # convert<BagMetadata>::encode
+    "topic_information": ["topic_metadata", "message_count"],  # convert<TopicInformation>::encode
+    "topic_metadata": [
+        "name",
+        "type",
+        "serialization_format",
+        "offered_qos_profiles",
+        "type_description_hash",
+    ],  # convert<TopicMetadata>::encode
+    "file": [
+        "path",
+        "starting_time",
+        "duration",
+        "message_count",
+    ],  # convert<FileInformation>::encode
+    "qos": [
+        "history",
+        "depth",
+        "reliability",
+        "durability",
+        "deadline",
+        "lifespan",
+        "liveliness",
+        "liveliness_lease_duration",
+        "avoid_ros_namespace_conventions",
+    ],  # convert<rclcpp::QoS>::encode
+    "rmw_time": ["sec", "nsec"],  # convert<rmw_time_t>::encode
 }
 
 
@@ -155,13 +231,21 @@ class _Node:
     def __getitem__(self, key: str) -> "_Node":
         path = f"{self.path}.{key}" if self.path else key
         if self.kind == "zombie":  # EnsureNodeExists(): !m_isValid -> throw InvalidNode
-            raise Rosbag2DecodeError(self.path, "InvalidNode", f"'{key}' looked up in a missing node")
+            raise Rosbag2DecodeError(
+                self.path, "InvalidNode", f"'{key}' looked up in a missing node"
+            )
         if self.kind == "scalar":  # node_data::get: case Scalar -> throw BadSubscript
-            raise Rosbag2DecodeError(path, "BadSubscript", f"'{key}' looked up in the scalar {self.raw!r}")
+            raise Rosbag2DecodeError(
+                path, "BadSubscript", f"'{key}' looked up in the scalar {self.raw!r}"
+            )
         if self.kind == "map":
             # find_if(m.first->equals(key)): a key matches when it is a scalar with that text; first match wins
             for k, v in self.raw:
-                if isinstance(k, yaml.ScalarNode) and _Node.wrap(k, "").kind == "scalar" and k.value == key:
+                if (
+                    isinstance(k, yaml.ScalarNode)
+                    and _Node.wrap(k, "").kind == "scalar"
+                    and k.value == key
+                ):
                     return _Node.wrap(v, path)
         # Null / Undefined / Sequence (a string key is no index) / no such key -> ZombieNode
         return _Node("zombie", path)
@@ -173,7 +257,9 @@ class _Node:
 def _load(text: str | bytes | Any, path: str = "") -> _Node:
     """``YAML::Load`` / ``YAML::LoadFile``: the first document of the text."""
     if not isinstance(text, (str, bytes)):
-        text = yaml.safe_dump(text, sort_keys=False)  # objects from yaml.safe_load: back to YAML text
+        text = yaml.safe_dump(
+            text, sort_keys=False
+        )  # objects from yaml.safe_load: back to YAML text
     try:
         docs = yaml.compose_all(text, Loader=yaml.SafeLoader)
         first = next(iter(docs), None)
@@ -183,11 +269,15 @@ def _load(text: str | bytes | Any, path: str = "") -> _Node:
 
 
 def _missing(node: _Node, what: str) -> Rosbag2DecodeError:
-    return Rosbag2DecodeError(node.path, "InvalidNode", f"required key missing (as<{what}>() on an invalid node)")
+    return Rosbag2DecodeError(
+        node.path, "InvalidNode", f"required key missing (as<{what}>() on an invalid node)"
+    )
 
 
 def _bad(node: _Node, what: str, why: str = "") -> Rosbag2DecodeError:
-    shown = {"scalar": repr(node.raw), "null": "null", "map": "a map", "seq": "a sequence"}.get(node.kind, node.kind)
+    shown = {"scalar": repr(node.raw), "null": "null", "map": "a map", "seq": "a sequence"}.get(
+        node.kind, node.kind
+    )
     return Rosbag2DecodeError(node.path, "BadConversion", f"cannot convert {shown} to {what}{why}")
 
 
@@ -233,11 +323,16 @@ def _stream_int(text: str, lo: int, hi: int, unsigned: bool) -> int | None:
 
 def _as_int(node: _Node, ctype: str) -> int:
     """``as<int>()`` / ``as<int32_t>()`` / ``as<uint32_t>()`` / ``as<uint64_t>()``."""
-    lo, hi, unsigned = {"int": (-2**31, 2**31 - 1, False), "uint32_t": (0, 2**32 - 1, True),
-                        "uint64_t": (0, 2**64 - 1, True)}[ctype]
+    lo, hi, unsigned = {
+        "int": (-(2**31), 2**31 - 1, False),
+        "uint32_t": (0, 2**32 - 1, True),
+        "uint64_t": (0, 2**64 - 1, True),
+    }[ctype]
     if node.kind == "zombie":
         raise _missing(node, ctype)
-    if node.kind != "scalar":  # decode: node.Type() != NodeType::Scalar -> false -> TypedBadConversion
+    if (
+        node.kind != "scalar"
+    ):  # decode: node.Type() != NodeType::Scalar -> false -> TypedBadConversion
         raise _bad(node, ctype)
     v = _stream_int(node.raw, lo, hi, unsigned)
     if v is None:
@@ -252,7 +347,7 @@ def _convert_int_decode(node: _Node) -> int | None:
         raise _missing(node, "int")
     if node.kind != "scalar":
         return None
-    return _stream_int(node.raw, -2**31, 2**31 - 1, False)
+    return _stream_int(node.raw, -(2**31), 2**31 - 1, False)
 
 
 def _as_bool(node: _Node) -> bool:
@@ -263,8 +358,15 @@ def _as_bool(node: _Node) -> bool:
     if node.kind != "scalar":
         raise _bad(node, "bool")
     s = node.raw
-    flexible = s == "" or s.islower() and s.isalpha() or (
-        s[:1].isupper() and (s[1:] == "" or s[1:].isalpha() and (s[1:].islower() or s[1:].isupper())))
+    flexible = (
+        s == ""
+        or s.islower()
+        and s.isalpha()
+        or (
+            s[:1].isupper()
+            and (s[1:] == "" or s[1:].isalpha() and (s[1:].islower() or s[1:].isupper()))
+        )
+    )
     if flexible:
         low = s.lower()
         for t, f in (("y", "n"), ("yes", "no"), ("true", "false"), ("on", "off")):
@@ -300,12 +402,12 @@ def _decode_rmw_time(node: _Node) -> dict[str, int]:
     """``node[...].as<rmw_time_t>()`` -- qos.cpp ``convert<rmw_time_t>::decode``."""
     if node.kind == "zombie":  # Node::as: !m_isValid -> InvalidNode
         raise _missing(node, "rmw_time_t")
-    sec = _as_int(node["sec"], "uint64_t")      # time.sec = node["sec"].as<uint64_t>()
-    nsec = _as_int(node["nsec"], "uint64_t")    # time.nsec = node["nsec"].as<uint64_t>()
+    sec = _as_int(node["sec"], "uint64_t")  # time.sec = node["sec"].as<uint64_t>()
+    nsec = _as_int(node["nsec"], "uint64_t")  # time.nsec = node["nsec"].as<uint64_t>()
     # rmw_time_equal compares rmw_time_total_nsec (saturating at INT64_MAX), rmw/src/time.c
     total = _rmw_time_total_nsec(sec, nsec)
     if any(total == _rmw_time_total_nsec(s, n) for s, n in _FOXY_INFINITES):
-        return dict(RMW_DURATION_INFINITE)     # time = RMW_DURATION_INFINITE
+        return dict(RMW_DURATION_INFINITE)  # time = RMW_DURATION_INFINITE
     return {"sec": sec, "nsec": nsec}
 
 
@@ -344,7 +446,9 @@ def _decode_qos(node: _Node) -> dict[str, Any]:
     # decode_for_version<Rosbag2QoS>(value, version): a sequence element is always defined.
     # "Try to auto-detect qos serialization format": the `version` argument is overwritten here,
     # so a v9 file with integer policies (or a v8 file with names) decodes all the same.
-    history_int = _convert_int_decode(node["history"])  # convert<int>::decode(node["history"], history_int)
+    history_int = _convert_int_decode(
+        node["history"]
+    )  # convert<int>::decode(node["history"], history_int)
     if history_int is not None and 0 <= history_int <= _HISTORY_UNKNOWN:
         # RMW_QOS_POLICY_HISTORY_SYSTEM_DEFAULT <= history_int <= RMW_QOS_POLICY_HISTORY_UNKNOWN -> version = 8
         fmt = 8
@@ -387,10 +491,15 @@ def decode_qos_profiles(node_or_yaml: str | Any, path: str = "") -> list[dict[st
     """A YAML *sequence* of profiles: qos.cpp ``convert<std::vector<rclcpp::QoS>>::decode``
     (``if (!node.IsSequence()) return false;``) via ``decode_for_version``."""
     node = node_or_yaml if isinstance(node_or_yaml, _Node) else _load(node_or_yaml, path)
-    return [_decode_qos(item) for item in _decode_for_version_sequence(node, "std::vector<rclcpp::QoS>")]
+    return [
+        _decode_qos(item)
+        for item in _decode_for_version_sequence(node, "std::vector<rclcpp::QoS>")
+    ]
 
 
-def to_rclcpp_qos_vector(serialized: str, version: int = 9, path: str = "offered_qos_profiles") -> list[dict]:
+def to_rclcpp_qos_vector(
+    serialized: str, version: int = 9, path: str = "offered_qos_profiles"
+) -> list[dict]:
     """qos.cpp ``to_rclcpp_qos_vector``: ``""`` -> ``[]``; else ``YAML::Load`` and decode a sequence.
 
     Used for the *string* forms: metadata version 4..8 ``offered_qos_profiles`` and the MCAP
@@ -407,8 +516,11 @@ def qos_warnings(profile: dict[str, Any]) -> list[str]:
     ``history: unknown`` is left out: rosbag2's own recorder writes it (the graph does not report
     history) and playback replaces history anyway (qos.cpp ``adapt_offer_to_recorded_offers``
     -> ``default_history()``)."""
-    return [f"{k}: {profile[k]!r}" for k in ("reliability", "durability", "liveliness")
-            if profile[k] == "unknown" or str(profile[k]).startswith("<")]
+    return [
+        f"{k}: {profile[k]!r}"
+        for k in ("reliability", "durability", "liveliness")
+        if profile[k] == "unknown" or str(profile[k]).startswith("<")
+    ]
 
 
 # -- rosbag2_storage/include/rosbag2_storage/yaml.hpp ---------------------------------------------
@@ -444,15 +556,17 @@ def _as_string_map(node: _Node) -> dict[str, str]:
             val = _as_string(_Node.wrap(v, f"{node.path}.{key}"))
             out.setdefault(key, val)
     elif node.kind == "seq" and node.raw:
-        raise Rosbag2DecodeError(f"{node.path}[0]", "InvalidNode", "a sequence element has no key (a map is required)")
+        raise Rosbag2DecodeError(
+            f"{node.path}[0]", "InvalidNode", "a sequence element has no key (a map is required)"
+        )
     return out
 
 
 def _decode_topic_metadata(node: _Node, version: int) -> dict[str, Any]:
     """yaml.hpp ``convert<rosbag2_storage::TopicMetadata>::decode(node, topic, version)``."""
     out: dict[str, Any] = {
-        "name": _as_string(node["name"]),                                  # node["name"].as<std::string>()
-        "type": _as_string(node["type"]),                                  # node["type"].as<std::string>()
+        "name": _as_string(node["name"]),  # node["name"].as<std::string>()
+        "type": _as_string(node["type"]),  # node["type"].as<std::string>()
         "serialization_format": _as_string(node["serialization_format"]),  # .as<std::string>()
         "offered_qos_profiles": [],
     }
@@ -462,9 +576,13 @@ def _decode_topic_metadata(node: _Node, version: int) -> dict[str, Any]:
     elif version >= 4:
         # node["offered_qos_profiles"].as<std::string>() then to_rclcpp_qos_vector(qos_str, version): a STRING
         qos_node = node["offered_qos_profiles"]
-        out["offered_qos_profiles"] = to_rclcpp_qos_vector(_as_string(qos_node), version, qos_node.path)
+        out["offered_qos_profiles"] = to_rclcpp_qos_vector(
+            _as_string(qos_node), version, qos_node.path
+        )
     if version >= 7:
-        out["type_description_hash"] = _as_string(node["type_description_hash"])  # .as<std::string>()
+        out["type_description_hash"] = _as_string(
+            node["type_description_hash"]
+        )  # .as<std::string>()
     else:
         out["type_description_hash"] = ""
     return out
@@ -477,7 +595,9 @@ def _decode_topic_information(node: _Node, version: int) -> dict[str, Any]:
         raise _missing(tm, "rosbag2_storage::TopicMetadata")
     return {
         "topic_metadata": _decode_topic_metadata(tm, version),
-        "message_count": _as_int(node["message_count"], "uint64_t"),  # node["message_count"].as<uint64_t>()
+        "message_count": _as_int(
+            node["message_count"], "uint64_t"
+        ),  # node["message_count"].as<uint64_t>()
     }
 
 
@@ -495,30 +615,36 @@ def _decode_bag_metadata(node: _Node) -> dict[str, Any]:
     """yaml.hpp ``convert<rosbag2_storage::BagMetadata>::decode`` -- every field, gated by version."""
     if node.kind == "zombie":
         raise _missing(node, "rosbag2_storage::BagMetadata")
-    version = _as_int(node["version"], "int")                          # node["version"].as<int>()
+    version = _as_int(node["version"], "int")  # node["version"].as<int>()
     out: dict[str, Any] = {
         "version": version,
         "storage_identifier": _as_string(node["storage_identifier"]),  # .as<std::string>()
-        "duration": _as_nanoseconds(node["duration"]),                  # .as<std::chrono::nanoseconds>()
-        "starting_time": _as_time_point(node["starting_time"]),        # .as<time_point<...>>()
-        "message_count": _as_int(node["message_count"], "uint64_t"),    # .as<uint64_t>()
+        "duration": _as_nanoseconds(node["duration"]),  # .as<std::chrono::nanoseconds>()
+        "starting_time": _as_time_point(node["starting_time"]),  # .as<time_point<...>>()
+        "message_count": _as_int(node["message_count"], "uint64_t"),  # .as<uint64_t>()
     }
     # decode_for_version<std::vector<TopicInformation>>(node["topics_with_message_count"], metadata.version)
     out["topics_with_message_count"] = [
         _decode_topic_information(t, version)
-        for t in _decode_for_version_sequence(node["topics_with_message_count"],
-                                              "std::vector<rosbag2_storage::TopicInformation>")]
+        for t in _decode_for_version_sequence(
+            node["topics_with_message_count"], "std::vector<rosbag2_storage::TopicInformation>"
+        )
+    ]
     # node["relative_file_paths"].as<std::vector<std::string>>()
-    out["relative_file_paths"] = [_as_string(p) for p in _as_sequence(node["relative_file_paths"],
-                                                                      "std::vector<std::string>")]
+    out["relative_file_paths"] = [
+        _as_string(p)
+        for p in _as_sequence(node["relative_file_paths"], "std::vector<std::string>")
+    ]
     out["compression_format"] = out["compression_mode"] = ""
     if version >= 3:  # "fields introduced by rosbag2_compression"
         out["compression_format"] = _as_string(node["compression_format"])
         out["compression_mode"] = _as_string(node["compression_mode"])
     out["files"] = []
     if version >= 5:  # node["files"].as<std::vector<rosbag2_storage::FileInformation>>()
-        out["files"] = [_decode_file_information(f) for f in _as_sequence(
-            node["files"], "std::vector<rosbag2_storage::FileInformation>")]
+        out["files"] = [
+            _decode_file_information(f)
+            for f in _as_sequence(node["files"], "std::vector<rosbag2_storage::FileInformation>")
+        ]
     out["custom_data"] = {}
     if version >= 6:  # node["custom_data"].as<std::unordered_map<std::string, std::string>>()
         out["custom_data"] = _as_string_map(node["custom_data"])
@@ -568,8 +694,11 @@ def read_mcap_metadata(path: str) -> dict[str, Any]:
         reader = make_reader(fh)
         summary = reader.get_summary()
         if summary is None or summary.statistics is None:
-            raise Rosbag2DecodeError(str(path), "McapError",
-                                     "no summary/statistics (mcap_reader_->statistics().value())")
+            raise Rosbag2DecodeError(
+                str(path),
+                "McapError",
+                "no summary/statistics (mcap_reader_->statistics().value())",
+            )
         meta: dict[str, Any] = {"version": 9, "ros_distro": ""}
         records = [m for m in reader.iter_metadata() if m.name == "rosbag2"]
         for m in records:
@@ -590,15 +719,27 @@ def read_mcap_metadata(path: str) -> dict[str, Any]:
         for cid, ch in summary.channels.items():
             schema = summary.schemas.get(ch.schema_id)
             if schema is None:
-                raise Rosbag2DecodeError(ch.topic, "runtime_error", "Could not find schema for topic")
-            tm = {"name": ch.topic, "type": schema.name, "serialization_format": ch.message_encoding,
-                  "offered_qos_profiles": [], "type_description_hash": ""}
+                raise Rosbag2DecodeError(
+                    ch.topic, "runtime_error", "Could not find schema for topic"
+                )
+            tm = {
+                "name": ch.topic,
+                "type": schema.name,
+                "serialization_format": ch.message_encoding,
+                "offered_qos_profiles": [],
+                "type_description_hash": "",
+            }
             if "offered_qos_profiles" in ch.metadata:
                 tm["offered_qos_profiles"] = to_rclcpp_qos_vector(
-                    ch.metadata["offered_qos_profiles"], meta["version"], f"channel[{ch.topic}].offered_qos_profiles")
+                    ch.metadata["offered_qos_profiles"],
+                    meta["version"],
+                    f"channel[{ch.topic}].offered_qos_profiles",
+                )
             if "topic_type_hash" in ch.metadata:
                 tm["type_description_hash"] = ch.metadata["topic_type_hash"]
-            topics.append({"topic_metadata": tm, "message_count": stats.channel_message_counts.get(cid, 0)})
+            topics.append(
+                {"topic_metadata": tm, "message_count": stats.channel_message_counts.get(cid, 0)}
+            )
         meta["topics_with_message_count"] = topics
         meta["rosbag2_records"] = len(records)
         return meta

@@ -20,14 +20,22 @@ def ros_env() -> dict:
 class NodeProcess:
     """Start an executable as a user would (``ros2 run rotor_sim EXE --ros-args ...``)."""
 
-    def __init__(self, exe: str, *ros_args: str, pkg: str = "rotor_sim", extra: tuple = ()) -> None:
+    def __init__(
+        self, exe: str, *ros_args: str, pkg: str = "rotor_sim", extra: tuple = ()
+    ) -> None:
         ros2 = shutil.which("ros2")
         assert ros2, "ros2 (real or the setup's run-only shim) must be on PATH"
         self.argv = [ros2, "run", pkg, exe, *extra]
         if ros_args:
             self.argv += ["--ros-args", *ros_args]
-        self.proc = subprocess.Popen(self.argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                     env=ros_env(), start_new_session=True)
+        self.proc = subprocess.Popen(
+            self.argv,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=ros_env(),
+            start_new_session=True,
+        )
         self.stdout = ""
         self.stderr = ""
 

@@ -5,8 +5,15 @@ import math
 import numpy as np
 import pytest
 
-from rotor_sim.analysis import (AnalysisConfig, PlaneAnalyzer, StreamEvent, WhirlState, WindowReport,
-                                blocks_from_arrays, window_features)
+from rotor_sim.analysis import (
+    AnalysisConfig,
+    PlaneAnalyzer,
+    StreamEvent,
+    WhirlState,
+    WindowReport,
+    blocks_from_arrays,
+    window_features,
+)
 from rotor_sim.blocks import ProbeBlock
 from rotor_sim.cases import resolve_run
 from rotor_sim.probe import ProbeConfig, ProbePair
@@ -52,8 +59,14 @@ def probe_signals(hx, hy, theta, cfg=ProbeConfig()):
 def analyze(t, hx, hy, theta, cfg, probe=ProbeConfig()):
     px, py = probe_signals(hx, hy, theta, probe)
     an = PlaneAnalyzer("p", cfg)
-    out = [r for b in blocks_from_arrays(t, px, py, np.mod(theta, 2 * math.pi), 200) for r in an.push(b)]
-    return [r for r in out if isinstance(r, WindowReport)], [e for e in out if isinstance(e, StreamEvent)]
+    out = [
+        r
+        for b in blocks_from_arrays(t, px, py, np.mod(theta, 2 * math.pi), 200)
+        for r in an.push(b)
+    ]
+    return [r for r in out if isinstance(r, WindowReport)], [
+        e for e in out if isinstance(e, StreamEvent)
+    ]
 
 
 def test_1x_vector_amplitude_and_phase_against_the_keyphasor():
@@ -97,7 +110,9 @@ def test_1x_plus_forward_045x_is_oil_whirl_and_sub_component_is_measured():
     # hysteresis: the first windows report the candidate before the state follows
     assert reps[0].candidate == WhirlState.OIL_WHIRL and reps[0].state == WhirlState.NONE
     states = [r.state for r in reps]
-    assert states.count(WhirlState.OIL_WHIRL) == len(states) - 2  # adopted at the 3rd agreeing window
+    assert (
+        states.count(WhirlState.OIL_WHIRL) == len(states) - 2
+    )  # adopted at the 3rd agreeing window
 
 
 def test_backward_subsynchronous_is_not_whirl():
@@ -132,9 +147,13 @@ def test_whip_locked_at_natural_frequency_above_twice_it():
 def test_stream_faults_are_reported_and_the_window_restarts():
     an = PlaneAnalyzer("journal", AnalysisConfig(window=0.1, update_rate=10.0))
     n = 100
+
     def blk(k, rate=1000.0, size=n):
         t = np.arange(size) / rate
-        return ProbeBlock(int(round(k * n / 1000.0 * 1e9)), t, np.sin(t), np.cos(t), np.zeros(size))
+        return ProbeBlock(
+            int(round(k * n / 1000.0 * 1e9)), t, np.sin(t), np.cos(t), np.zeros(size)
+        )
+
     ev = lambda b: [e for e in an.push(b) if isinstance(e, StreamEvent)]
     assert ev(blk(0)) == [] and ev(blk(1)) == []
     gap = ev(blk(3))  # block 2 dropped
@@ -157,7 +176,9 @@ def simulate_plane(case, bearing, seconds, plane):
     s = run(cfg.params, cfg.bearing, cfg.dt, seconds, stride=stride)
     assert s.error is None
     i, j = (4, 5) if plane == "journal" else (0, 2)
-    acfg = AnalysisConfig(natural_frequency=cfg.params.natural_frequency, clearance=cfg.params.clearance)
+    acfg = AnalysisConfig(
+        natural_frequency=cfg.params.natural_frequency, clearance=cfg.params.clearance
+    )
     return analyze(s.t, s.state[:, i], s.state[:, j], s.theta, acfg)
 
 

@@ -16,22 +16,36 @@ def test_live_analyzer_reports_oil_whirl_then_stale(ros_node):
     diags, spectra, ratio, state = [], [], [], []
     subs = [
         ros_node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 100),
-        ros_node.create_subscription(PointCloud2, f"{ns}/analysis/journal/spectrum", spectra.append, 10),
-        ros_node.create_subscription(Float64, f"{ns}/analysis/journal/sub_ratio", ratio.append, 100),
+        ros_node.create_subscription(
+            PointCloud2, f"{ns}/analysis/journal/spectrum", spectra.append, 10
+        ),
+        ros_node.create_subscription(
+            Float64, f"{ns}/analysis/journal/sub_ratio", ratio.append, 100
+        ),
         ros_node.create_subscription(String, f"{ns}/analysis/journal/state", state.append, 100),
     ]
 
     def journal_status():
-        return [s for a in diags for s in a.status if s.name == "analyzer: journal" and s.hardware_id.startswith(ns)]
+        return [
+            s
+            for a in diags
+            for s in a.status
+            if s.name == "analyzer: journal" and s.hardware_id.startswith(ns)
+        ]
 
     an = NodeProcess("analyzer", "-p", "case:=2", "-p", "stale_timeout:=1.0", "-r", f"__ns:={ns}")
     sim = NodeProcess("simulator", "-p", "case:=2", "-p", "time_scale:=4.0", "-r", f"__ns:={ns}")
     try:
-        whirl = lambda: any(s.level == DiagnosticStatus.WARN and s.message.startswith("oil_whirl") for s in journal_status())
+        whirl = lambda: any(
+            s.level == DiagnosticStatus.WARN and s.message.startswith("oil_whirl")
+            for s in journal_status()
+        )
         assert spin_until(ros_node, whirl, 90), an.stop() or an.stderr
         st = [s for s in journal_status() if s.message.startswith("oil_whirl")][-1]
         vals = {kv.key: kv.value for kv in st.values}
-        assert float(vals["sub_ratio"]) == pytest.approx(0.5, abs=0.02)  # Sec. 3.2: whirl at half speed
+        assert float(vals["sub_ratio"]) == pytest.approx(
+            0.5, abs=0.02
+        )  # Sec. 3.2: whirl at half speed
         assert float(vals["speed"]) == pytest.approx(100.0, rel=1e-6)
         assert vals["sub_forward"] == "True"
         assert sim.stop() == 0
@@ -50,7 +64,9 @@ def test_live_analyzer_reports_oil_whirl_then_stale(ros_node):
     assert [f.name for f in m.fields] == ["frequency", "forward", "backward", "x_power", "y_power"]
     pts = np.frombuffer(bytes(m.data), dtype="<f8").reshape(m.width, 5)
     k = int(np.argmax(pts[:, 1]))
-    assert pts[k, 0] == pytest.approx(50.0, abs=2.5)  # forward peak near 0.5 X of 100 Hz (still settling at ~5 s)
+    assert pts[k, 0] == pytest.approx(
+        50.0, abs=2.5
+    )  # forward peak near 0.5 X of 100 Hz (still settling at ~5 s)
 
 
 def test_analyzer_bad_startup_parameter():

@@ -23,22 +23,44 @@ N = 500
 
 def probe_msg(k, skip=0):
     t = np.arange(N) * PERIOD
-    b = ProbeBlock((k + skip) * N * 100_000, t, np.sin(2 * np.pi * 50 * t) * 1e-5 * (k + 1), np.cos(t) * 1e-6,
-                   np.mod(2 * np.pi * 100 * t, 2 * np.pi))
+    b = ProbeBlock(
+        (k + skip) * N * 100_000,
+        t,
+        np.sin(2 * np.pi * 50 * t) * 1e-5 * (k + 1),
+        np.cos(t) * 1e-6,
+        np.mod(2 * np.pi * 100 * t, 2 * np.pi),
+    )
     return serialize_message(rc.block_msg(b, "rotor_sim/disc_probes"))
 
 
 def write_bag(path, n=40, compression="zstd", chunk_size=1 << 20, max_file_size=0, drop=()):
-    with bag.BagWriter(path, compression=compression, chunk_size=chunk_size, max_file_size=max_file_size) as w:
-        w.add_topic(bag.TopicInfo("/rig/probes/disc", "sensor_msgs/msg/PointCloud2", (bag.qos_dict(depth=1000),)))
-        w.add_topic(bag.TopicInfo("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", (bag.qos_dict(),)))
+    with bag.BagWriter(
+        path, compression=compression, chunk_size=chunk_size, max_file_size=max_file_size
+    ) as w:
+        w.add_topic(
+            bag.TopicInfo(
+                "/rig/probes/disc", "sensor_msgs/msg/PointCloud2", (bag.qos_dict(depth=1000),)
+            )
+        )
+        w.add_topic(
+            bag.TopicInfo("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", (bag.qos_dict(),))
+        )
         for k in range(n):
             if k in drop:
                 continue
             w.write("/rig/probes/disc", probe_msg(k), 1_000_000_000 + k * 50_000_000)
             if k % 10 == 0:
-                arr = DiagnosticArray(status=[rc.diagnostic("simulator: rotor model", "/rig/simulator", 0, "running",
-                                                            {"case": 2, "bearing": "uncavitated"})])
+                arr = DiagnosticArray(
+                    status=[
+                        rc.diagnostic(
+                            "simulator: rotor model",
+                            "/rig/simulator",
+                            0,
+                            "running",
+                            {"case": 2, "bearing": "uncavitated"},
+                        )
+                    ]
+                )
                 w.write("/diagnostics", serialize_message(arr), 1_000_000_000 + k * 50_000_000)
     return path
 
@@ -68,17 +90,30 @@ def test_mcap_reader_checks_summary_indexes_and_metadata(tmp_path):
         s = r.get_summary()
         assert header.profile == "ros2"
         assert s.statistics.message_count == 44
-        assert s.statistics.channel_message_counts and sum(s.statistics.channel_message_counts.values()) == 44
+        assert (
+            s.statistics.channel_message_counts
+            and sum(s.statistics.channel_message_counts.values()) == 44
+        )
         assert len(s.chunk_indexes) > 1 and all(ci.message_index_offsets for ci in s.chunk_indexes)
         assert {sc.encoding for sc in s.schemas.values()} == {"ros2msg"}
         pc2 = next(sc for sc in s.schemas.values() if sc.name == "sensor_msgs/msg/PointCloud2")
         text = pc2.data.decode()
-        assert "MSG: std_msgs/Header" in text and "MSG: sensor_msgs/PointField" in text and "MSG: builtin_interfaces/Time" in text
-        assert all(ch.message_encoding == "cdr" and "offered_qos_profiles" in ch.metadata
-                   and ch.metadata["topic_type_hash"].startswith("RIHS01_") for ch in s.channels.values())
+        assert (
+            "MSG: std_msgs/Header" in text
+            and "MSG: sensor_msgs/PointField" in text
+            and "MSG: builtin_interfaces/Time" in text
+        )
+        assert all(
+            ch.message_encoding == "cdr"
+            and "offered_qos_profiles" in ch.metadata
+            and ch.metadata["topic_type_hash"].startswith("RIHS01_")
+            for ch in s.channels.values()
+        )
         # by index, in log-time order, only one topic
         msgs = list(r.iter_messages(topics=["/rig/probes/disc"], log_time_order=True))
-        assert len(msgs) == 40 and all(a[2].log_time <= b[2].log_time for a, b in zip(msgs, msgs[1:]))
+        assert len(msgs) == 40 and all(
+            a[2].log_time <= b[2].log_time for a, b in zip(msgs, msgs[1:])
+        )
         meta = list(r.iter_metadata())
         assert any(m.name == "rosbag2" and "serialized_metadata" in m.metadata for m in meta)
 
@@ -103,12 +138,16 @@ def test_truncated_file_is_read_up_to_the_last_chunk_and_repaired(tmp_path, cli)
     data = f.read_bytes()
     cut = tmp_path / "cut"
     cut.mkdir()
-    (cut / "cut_0.mcap").write_bytes(data[: int(len(data) * 0.6)])  # power cut mid-write: no summary, no footer
+    (cut / "cut_0.mcap").write_bytes(
+        data[: int(len(data) * 0.6)]
+    )  # power cut mid-write: no summary, no footer
     msgs = list(bag.iter_messages(cut))
     probes = [m for m in msgs if m.topic == "/rig/probes/disc"]
     assert 30 < len(probes) < 80
     stamps = [rc.block_from_msg(deserialize_message(m.data, PointCloud2)).stamp_ns for m in probes]
-    assert stamps == [k * N * 100_000 for k in range(len(probes))]  # a clean prefix, nothing garbled
+    assert stamps == [
+        k * N * 100_000 for k in range(len(probes))
+    ]  # a clean prefix, nothing garbled
     r = cli("bag", "repair", str(cut), "--out", str(tmp_path / "fixed"))
     assert r.returncode == 0, r.stderr
     with AnyReader([tmp_path / "fixed"]) as rd:
@@ -118,7 +157,9 @@ def test_truncated_file_is_read_up_to_the_last_chunk_and_repaired(tmp_path, cli)
 
 
 def test_split_by_size(tmp_path):
-    d = write_bag(tmp_path / "b", n=60, chunk_size=16 * 1024, max_file_size=100 * 1024, compression="none")
+    d = write_bag(
+        tmp_path / "b", n=60, chunk_size=16 * 1024, max_file_size=100 * 1024, compression="none"
+    )
     files = bag.bag_files(d)
     assert len(files) > 2
     assert sum(1 for m in bag.iter_messages(d) if m.topic == "/rig/probes/disc") == 60
@@ -132,7 +173,9 @@ def test_output_directory_that_is_not_empty_is_refused(tmp_path):
     (d / "keep.txt").write_text("mine")
     with pytest.raises(bag.BagError, match="not empty"):
         bag.BagWriter(d)
-    assert (d / "keep.txt").read_text() == "mine" and sorted(p.name for p in d.iterdir()) == ["keep.txt"]
+    assert (d / "keep.txt").read_text() == "mine" and sorted(p.name for p in d.iterdir()) == [
+        "keep.txt"
+    ]
     f = tmp_path / "file"
     f.write_text("x")
     with pytest.raises(bag.BagError, match="cannot create output directory"):
@@ -153,8 +196,14 @@ except BagError as e:
     print('ERR', e)
 """
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert "ERR" in r.stdout and "disk full" in r.stdout and "repair" in r.stdout, r.stdout + r.stderr
+    assert "ERR" in r.stdout and "disk full" in r.stdout and "repair" in r.stdout, (
+        r.stdout + r.stderr
+    )
     msgs = list(bag.iter_messages(tmp_path / "full"))
     assert len(msgs) > 5
-    stamps = [rc.block_from_msg(deserialize_message(m.data, PointCloud2)).stamp_ns for m in msgs if m.topic.endswith("disc")]
+    stamps = [
+        rc.block_from_msg(deserialize_message(m.data, PointCloud2)).stamp_ns
+        for m in msgs
+        if m.topic.endswith("disc")
+    ]
     assert stamps == sorted(stamps)

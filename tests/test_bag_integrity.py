@@ -26,7 +26,11 @@ from test_bag import write_bag
 def chunk_fields(c) -> dict:
     """Byte offsets of a chunk's fields (spec: Chunk: start, end, uncompressed_size, crc, compression, records)."""
     base = c.offset + 9  # opcode (1) and record length (8)
-    return {"usize": base + 16, "records_len": base + 32 + len(c.compression), "records": c.records_offset}
+    return {
+        "usize": base + 16,
+        "records_len": base + 32 + len(c.compression),
+        "records": c.records_offset,
+    }
 
 
 def one_file(d):
@@ -35,7 +39,9 @@ def one_file(d):
 
 
 def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "rotor_sim", *args], capture_output=True, text=True, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "rotor_sim", *args], capture_output=True, text=True, timeout=300
+    )
 
 
 def messages_before(path, cut: int) -> int:
@@ -64,12 +70,14 @@ def test_empty_last_chunk_is_reported_as_indexed_but_missing(tmp_path, compressi
     last = mb.parse_file(p).chunks[-1]
     lost = last.index_message_count
     assert lost > 0
-    empty = {"zstd": zstandard.compress(b""), "lz4": lz4.frame.compress(b""), "none": b""}[compression]
+    empty = {"zstd": zstandard.compress(b""), "lz4": lz4.frame.compress(b""), "none": b""}[
+        compression
+    ]
     f = chunk_fields(last)
     buf = bytearray(p.read_bytes())
     struct.pack_into("<QI", buf, f["usize"], 0, 0)
     struct.pack_into("<Q", buf, f["records_len"], len(empty))
-    buf[f["records"]:f["records"] + len(empty)] = empty
+    buf[f["records"] : f["records"] + len(empty)] = empty
     p.write_bytes(bytes(buf))
     info = bag.info(d)
     rep = info["integrity"]
@@ -162,14 +170,24 @@ def test_repair_keeps_messages_and_their_times(damaged, tmp_path):
 
 
 def test_not_a_bag_is_refused_in_one_line(tmp_path):
-    for name, content in [("empty.mcap", b""), ("short.mcap", b"\x89MCAP0\r"), ("readme.mcap", b"# hello\n" * 20),
-                          ("random.mcap", bytes(np.random.default_rng(1).integers(0, 256, 100, dtype=np.uint8)))]:
+    for name, content in [
+        ("empty.mcap", b""),
+        ("short.mcap", b"\x89MCAP0\r"),
+        ("readme.mcap", b"# hello\n" * 20),
+        ("random.mcap", bytes(np.random.default_rng(1).integers(0, 256, 100, dtype=np.uint8))),
+    ]:
         f = tmp_path / name
         f.write_bytes(content)
-        for args in (("bag", "info", str(f)), ("bag", "repair", str(f), "--out", str(tmp_path / (name + ".fix")))):
+        for args in (
+            ("bag", "info", str(f)),
+            ("bag", "repair", str(f), "--out", str(tmp_path / (name + ".fix"))),
+        ):
             r = run_cli(*args)
             assert r.returncode == 2, (name, args, r.stdout, r.stderr)
-            assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1, (name, r.stderr)
+            assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1, (
+                name,
+                r.stderr,
+            )
             assert not (tmp_path / (name + ".fix")).exists()
 
 

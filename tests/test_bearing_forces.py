@@ -15,8 +15,14 @@ def polar_forces(eps, eps_dot, psi_dot, omega, K, R, L, p0, cavitated):
         fr = -K * math.pi * (1 + 2 * eps**2) * eps_dot / q**2.5  # (4)
         ft = K * (omega - 2 * psi_dot) * eps / (2 * q**1.5)  # (5)
     else:
-        fr = -K * ((omega - 2 * psi_dot) * eps**2 / q**2 + math.pi * (1 + 2 * eps**2) * eps_dot / (2 * q**2.5))  # (6)
-        ft = K * ((omega - 2 * psi_dot) * math.pi * eps / (4 * q**1.5) + 2 * eps * eps_dot / q**2) + 2 * R * L * p0  # (7)
+        fr = -K * (
+            (omega - 2 * psi_dot) * eps**2 / q**2
+            + math.pi * (1 + 2 * eps**2) * eps_dot / (2 * q**2.5)
+        )  # (6)
+        ft = (
+            K * ((omega - 2 * psi_dot) * math.pi * eps / (4 * q**1.5) + 2 * eps * eps_dot / q**2)
+            + 2 * R * L * p0
+        )  # (7)
     return fr, ft
 
 
@@ -39,7 +45,17 @@ def test_cartesian_force_equals_polar_equations(cavitated):
         fr, ft = polar_forces(eps, eps_dot, psi_dot, omega, K, R, L, p0, cavitated)
         fx_ref = math.sin(psi) * fr + math.cos(psi) * ft  # Eq. (8)
         fy_ref = -math.cos(psi) * fr + math.sin(psi) * ft
-        fx, fy = model.fluid_force(x, y, vx, vy, omega, model.CAVITATED if cavitated else model.UNCAVITATED, K, c, 2 * R * L * p0)
+        fx, fy = model.fluid_force(
+            x,
+            y,
+            vx,
+            vy,
+            omega,
+            model.CAVITATED if cavitated else model.UNCAVITATED,
+            K,
+            c,
+            2 * R * L * p0,
+        )
         scale = math.hypot(fx_ref, fy_ref)
         assert math.hypot(fx - fx_ref, fy - fy_ref) <= 1e-12 * scale
 
@@ -53,12 +69,17 @@ def test_uncavitated_has_no_radial_force_without_squeeze():
             e = eps * c
             x, y = e * math.sin(psi), -e * math.cos(psi)
             for psi_dot in (0.0, 40.0, -90.0):
-                vx, vy = e * psi_dot * math.cos(psi), e * psi_dot * math.sin(psi)  # pure whirl, eps_dot = 0
+                vx, vy = (
+                    e * psi_dot * math.cos(psi),
+                    e * psi_dot * math.sin(psi),
+                )  # pure whirl, eps_dot = 0
                 fx, fy = model.fluid_force(x, y, vx, vy, omega, model.UNCAVITATED, K, c, 0.0)
                 radial = (fx * x + fy * y) / e
                 tangential = (-fx * y + fy * x) / e
                 assert abs(radial) <= 1e-12 * abs(tangential) + 1e-300
-                assert tangential == pytest.approx(K * (omega - 2 * psi_dot) * eps / (2 * (1 - eps**2) ** 1.5), rel=1e-12)
+                assert tangential == pytest.approx(
+                    K * (omega - 2 * psi_dot) * eps / (2 * (1 - eps**2) ** 1.5), rel=1e-12
+                )
 
 
 def test_force_is_finite_at_the_bearing_centre():

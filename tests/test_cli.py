@@ -11,7 +11,17 @@ from rotor_sim.output import read_samples
 
 def test_simulate_writes_npz_with_metadata(cli, tmp_path):
     out = tmp_path / "run.npz"
-    r = cli("simulate", "--case", "2", "--bearing", "uncavitated", "--duration", "0.5", "--out", str(out))
+    r = cli(
+        "simulate",
+        "--case",
+        "2",
+        "--bearing",
+        "uncavitated",
+        "--duration",
+        "0.5",
+        "--out",
+        str(out),
+    )
     assert r.returncode == 0, r.stderr
     with np.load(out, allow_pickle=False) as z:
         for name in ("t", "xc", "yc", "xj", "yj"):
@@ -27,8 +37,25 @@ def test_simulate_writes_npz_with_metadata(cli, tmp_path):
 
 def test_simulate_csv_round_trip_and_overrides(cli, tmp_path):
     out = tmp_path / "run.csv"
-    r = cli("simulate", "--case", "3", "--bearing", "cavitated", "--duration", "0.01", "--dt", "1e-4",
-            "--sample-rate", "5000", "--set", "unbalance=2e-5", "--set", "speed=20", "--out", str(out))
+    r = cli(
+        "simulate",
+        "--case",
+        "3",
+        "--bearing",
+        "cavitated",
+        "--duration",
+        "0.01",
+        "--dt",
+        "1e-4",
+        "--sample-rate",
+        "5000",
+        "--set",
+        "unbalance=2e-5",
+        "--set",
+        "speed=20",
+        "--out",
+        str(out),
+    )
     assert r.returncode == 0, r.stderr
     cols, meta = read_samples(out)
     assert len(cols["t"]) == 51
@@ -38,9 +65,13 @@ def test_simulate_csv_round_trip_and_overrides(cli, tmp_path):
 
 def test_params_file(cli, tmp_path):
     pf = tmp_path / "p.yaml"
-    pf.write_text("simulator:\n  ros__parameters:\n    mass: 2.5\n    initial:\n      yj: -2.0e-6\n")
+    pf.write_text(
+        "simulator:\n  ros__parameters:\n    mass: 2.5\n    initial:\n      yj: -2.0e-6\n"
+    )
     out = tmp_path / "run.npz"
-    r = cli("simulate", "--case", "2", "--duration", "0.01", "--params", str(pf), "--out", str(out))
+    r = cli(
+        "simulate", "--case", "2", "--duration", "0.01", "--params", str(pf), "--out", str(out)
+    )
     assert r.returncode == 0, r.stderr
     _, meta = read_samples(out)
     assert meta["params"]["mass"] == 2.5 and meta["params"]["initial.yj"] == -2.0e-6
@@ -83,7 +114,9 @@ def test_journal_contact_stops_with_time_and_eps_and_no_nan(cli, tmp_path):
     # (1-eps^2)^-2.5), but a step too coarse for the stiff film near the wall
     # does: Simulation 2 cavitated at the Table's 1e-3 s overshoots within 1 s.
     out = tmp_path / "hit.npz"
-    r = cli("simulate", "--case", "2", "--bearing", "cavitated", "--duration", "1", "--out", str(out))
+    r = cli(
+        "simulate", "--case", "2", "--bearing", "cavitated", "--duration", "1", "--out", str(out)
+    )
     assert r.returncode == 3
     assert "wall" in r.stderr and "t = " in r.stderr and "epsilon = " in r.stderr
     assert "Traceback" not in r.stderr
@@ -103,11 +136,29 @@ def test_ros2_run_shim_runs_the_installed_executable(tmp_path):
     ros2 = shutil.which("ros2")
     assert ros2, "setup.sh provides ros2 (the real one or the run-only shim)"
     out = tmp_path / "r.npz"
-    r = subprocess.run([ros2, "run", "rotor_sim", "rotor_sim", "simulate", "--case", "1", "--duration", "0.01",
-                        "--out", str(out)], capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [
+            ros2,
+            "run",
+            "rotor_sim",
+            "rotor_sim",
+            "simulate",
+            "--case",
+            "1",
+            "--duration",
+            "0.01",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr
     assert out.exists()
-    r = subprocess.run([ros2, "run", "rotor_sim", "no_such_exe"], capture_output=True, text=True, timeout=60)
+    r = subprocess.run(
+        [ros2, "run", "rotor_sim", "no_such_exe"], capture_output=True, text=True, timeout=60
+    )
     assert r.returncode != 0
 
 
@@ -120,7 +171,9 @@ def test_analyze_simulation_output_reports_whirl(cli, tmp_path):
     assert rep["planes"]["journal"]["final_state"] == "oil_whirl"
     w = rep["planes"]["journal"]["windows"][-1]
     assert w["sub_ratio"] == pytest.approx(0.5, abs=0.02)
-    assert rep["config"]["natural_frequency"] == pytest.approx(259.9, abs=0.05)  # from the file's m, k
+    assert rep["config"]["natural_frequency"] == pytest.approx(
+        259.9, abs=0.05
+    )  # from the file's m, k
     assert "NaN" not in r.stdout
 
 

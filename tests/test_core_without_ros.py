@@ -24,7 +24,10 @@ sys.meta_path.insert(0, Block())
 def test_nodes_are_the_only_ros_modules():
     ros_users = set()
     for path in PKG.rglob("*.py"):
-        if any(_imports(path, prefix) for prefix in ("rclpy", "sensor_msgs", "std_msgs", "diagnostic_msgs")):
+        if any(
+            _imports(path, prefix)
+            for prefix in ("rclpy", "sensor_msgs", "std_msgs", "diagnostic_msgs")
+        ):
             ros_users.add(path.parent.name)
     assert ros_users == {"nodes"}
 
@@ -53,7 +56,9 @@ def test_no_core_module_imports_rclpy():
 
 def test_core_runs_with_rclpy_blocked():
     mods = ", ".join(f"rotor_sim.{p.stem}" for p in CORE if p.stem not in ("__init__", "__main__"))
-    code = BLOCKER + f"""
+    code = (
+        BLOCKER
+        + f"""
 import importlib
 for m in "{mods}".split(", "):
     importlib.import_module(m)
@@ -65,6 +70,7 @@ assert len(s) == 11 and s.error is None
 assert 'rclpy' not in sys.modules
 print('ok')
 """
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip().endswith("ok")

@@ -36,7 +36,9 @@ def good_block(k: int, start: int = 0, period: float = 1.0 / FS) -> PointCloud2:
     x = 1e-5 * np.sin(2 * np.pi * 100 * t_abs)
     y = 1e-5 * np.cos(2 * np.pi * 100 * t_abs)
     phase = np.mod(2 * np.pi * 100 * t_abs, 2 * np.pi)
-    return rc.block_msg(ProbeBlock(int(round((start + k) * N * period * 1e9)), t, x, y, phase), "disc")
+    return rc.block_msg(
+        ProbeBlock(int(round((start + k) * N * period * 1e9)), t, x, y, phase), "disc"
+    )
 
 
 def malformed(kind: str) -> PointCloud2:
@@ -52,21 +54,36 @@ def malformed(kind: str) -> PointCloud2:
     elif kind == "point_step_small":
         m.point_step = 16  # fields at offsets 0..24 do not fit
     elif kind == "offset_huge":
-        m.fields = [PointField(name=f.name, offset=(2**31 if f.name == "x" else f.offset), datatype=f.datatype, count=1)
-                    for f in m.fields]
+        m.fields = [
+            PointField(
+                name=f.name,
+                offset=(2**31 if f.name == "x" else f.offset),
+                datatype=f.datatype,
+                count=1,
+            )
+            for f in m.fields
+        ]
     elif kind == "missing_field":
         m.fields = m.fields[:3]
     elif kind == "short_data":
         m.data = bytes(m.data)[:100]
     elif kind == "float32":
-        m.fields = [PointField(name=f.name, offset=f.offset, datatype=PointField.FLOAT32, count=1) for f in m.fields]
+        m.fields = [
+            PointField(name=f.name, offset=f.offset, datatype=PointField.FLOAT32, count=1)
+            for f in m.fields
+        ]
     elif kind == "ghz":  # contiguous blocks claiming a 1 ns step: 1 GHz
         m = good_block(0, period=1e-9)
     return m
 
 
 def statuses(diags, ns, plane="disc"):
-    return [s for a in diags for s in a.status if s.name == f"analyzer: {plane}" and s.hardware_id.startswith(ns)]
+    return [
+        s
+        for a in diags
+        for s in a.status
+        if s.name == f"analyzer: {plane}" and s.hardware_id.startswith(ns)
+    ]
 
 
 def test_analyzer_survives_every_bad_block_and_reports_each(ros_node):
@@ -74,32 +91,65 @@ def test_analyzer_survives_every_bad_block_and_reports_each(ros_node):
     diags = []
     sub = ros_node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 1000)
     pub = ros_node.create_publisher(PointCloud2, f"{ns}/probes/disc", rc.PROBE_QOS)
-    an = NodeProcess("analyzer", "-p", "planes:=[disc]", "-p", "speed:=100.0", "-p", "stale_timeout:=2.0",
-                     "-r", f"__ns:={ns}")
+    an = NodeProcess(
+        "analyzer",
+        "-p",
+        "planes:=[disc]",
+        "-p",
+        "speed:=100.0",
+        "-p",
+        "stale_timeout:=2.0",
+        "-r",
+        f"__ns:={ns}",
+    )
     try:
         assert spin_until(ros_node, lambda: pub.get_subscription_count() > 0, 30)
-        kinds = ["empty", "nan", "point_step_0", "point_step_small", "offset_huge", "missing_field", "short_data",
-                 "float32", "empty", "nan"]  # severities alternate WARN/ERROR: the logger must not mind
+        kinds = [
+            "empty",
+            "nan",
+            "point_step_0",
+            "point_step_small",
+            "offset_huge",
+            "missing_field",
+            "short_data",
+            "float32",
+            "empty",
+            "nan",
+        ]  # severities alternate WARN/ERROR: the logger must not mind
         for kind in kinds:
             pub.publish(malformed(kind))
             spin_until(ros_node, lambda: False, 0.15)
         for k in range(30):  # a clean second and a half: analysis runs
             pub.publish(good_block(k))
             spin_until(ros_node, lambda: False, 0.02)
-        assert spin_until(ros_node, lambda: any(s.message.startswith(("none", "subsynchronous", "oil"))
-                                                for s in statuses(diags, ns)), 20), an.stderr
+        assert spin_until(
+            ros_node,
+            lambda: any(
+                s.message.startswith(("none", "subsynchronous", "oil"))
+                for s in statuses(diags, ns)
+            ),
+            20,
+        ), an.stderr
         # the source restarts at t = 0 (a looping player): detected, reported, analysed again
         seen = len(diags)
         for k in range(30):
             pub.publish(good_block(k))
             spin_until(ros_node, lambda: False, 0.02)
-        assert spin_until(ros_node, lambda: any("restarted" in s.message for s in statuses(diags[seen:], ns)), 10)
+        assert spin_until(
+            ros_node, lambda: any("restarted" in s.message for s in statuses(diags[seen:], ns)), 10
+        )
         restart_at = len(diags)
         for k in range(30, 45):
             pub.publish(good_block(k))
             spin_until(ros_node, lambda: False, 0.02)
-        assert spin_until(ros_node, lambda: any(s.message.startswith(("none", "subsynchronous", "oil"))
-                                                for s in statuses(diags[restart_at:], ns)), 20)
+        assert spin_until(
+            ros_node,
+            lambda: any(
+                s.message.startswith(("none", "subsynchronous", "oil"))
+                for s in statuses(diags[restart_at:], ns)
+            ),
+            20,
+        )
         # a claimed 1 GHz stream for a while: refused, memory stays bounded
         for k in range(200):
             pub.publish(malformed("ghz"))
@@ -108,8 +158,12 @@ def test_analyzer_survives_every_bad_block_and_reports_each(ros_node):
         rss = rss_of_tree(an.proc.pid)
         assert rss < 400, f"analyzer RSS {rss:.0f} MB"
         # only faulty blocks for a while: the plane goes STALE, and the faults are reported beside it
-        both = lambda: any(s.level == b"\x03" and "stream fault" in s.message  # noqa: E731
-                           for s in statuses(diags, ns)[-3:])
+        both = (
+            lambda: any(
+                s.level == b"\x03" and "stream fault" in s.message  # noqa: E731
+                for s in statuses(diags, ns)[-3:]
+            )
+        )
         end = time.monotonic() + 10
         while not both() and time.monotonic() < end:
             pub.publish(malformed("nan"))
@@ -122,13 +176,23 @@ def test_analyzer_survives_every_bad_block_and_reports_each(ros_node):
         ros_node.destroy_publisher(pub)
     assert code == 0 and "Traceback" not in an.stderr, an.stderr
     text = " ".join(s.message for s in statuses(diags, ns))
-    for fragment in ("empty block", "non-finite", "point_step 0", "do not fit", "lacks fields", "FLOAT64",
-                     "holds 100 bytes", "claims 1e+09 Hz"):
+    for fragment in (
+        "empty block",
+        "non-finite",
+        "point_step 0",
+        "do not fit",
+        "lacks fields",
+        "FLOAT64",
+        "holds 100 bytes",
+        "claims 1e+09 Hz",
+    ):
         assert fragment in text, fragment
 
 
 def rss_of_tree(pid: int) -> float:
-    out = subprocess.run(["ps", "-o", "rss=", "--ppid", str(pid), "-p", str(pid)], capture_output=True, text=True)
+    out = subprocess.run(
+        ["ps", "-o", "rss=", "--ppid", str(pid), "-p", str(pid)], capture_output=True, text=True
+    )
     return sum(int(v) for v in out.stdout.split()) / 1024.0
 
 
@@ -167,12 +231,19 @@ STARTUP_CASES = [
 ]
 
 
-@pytest.mark.parametrize("exe,args,fragment", STARTUP_CASES, ids=[f"{c[0]}:{' '.join(c[1])}" for c in STARTUP_CASES])
+@pytest.mark.parametrize(
+    "exe,args,fragment", STARTUP_CASES, ids=[f"{c[0]}:{' '.join(c[1])}" for c in STARTUP_CASES]
+)
 def test_bad_startup_input_is_one_line_and_exit_2(tmp_path, exe, args, fragment):
-    files = {"MISSING": str(tmp_path / "missing.yaml"), "NOTYAML": _file(tmp_path, "bad.yaml", b"not: [yaml"),
-             "BINARY": _file(tmp_path, "bin.yaml", bytes(range(256))),
-             "LIST": _file(tmp_path, "list.yaml", b"- a\n- b\n"),
-             "TYPO": _file(tmp_path, "typo.yaml", b"simulator:\n  ros__parameters:\n    time_sclae: 0.0\n")}
+    files = {
+        "MISSING": str(tmp_path / "missing.yaml"),
+        "NOTYAML": _file(tmp_path, "bad.yaml", b"not: [yaml"),
+        "BINARY": _file(tmp_path, "bin.yaml", bytes(range(256))),
+        "LIST": _file(tmp_path, "list.yaml", b"- a\n- b\n"),
+        "TYPO": _file(
+            tmp_path, "typo.yaml", b"simulator:\n  ros__parameters:\n    time_sclae: 0.0\n"
+        ),
+    }
     args = [files.get(a, a) for a in args]
     if exe == "recorder":
         args += ["-p", f"output:={tmp_path / 'bag'}"]
@@ -186,21 +257,42 @@ def test_bad_startup_input_is_one_line_and_exit_2(tmp_path, exe, args, fragment)
 
 # -- runtime: absurd values are refused, the node keeps running ---------------------------------------------
 def double(name, value):
-    return Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))
+    return Parameter(
+        name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+    )
 
 
-@pytest.mark.parametrize("name,value", [("probe.noise_rms", 1e308), ("probe.gap_offset", 1.7e308),
-                                        ("probe.runout", 1.7e308), ("speed_ramp_rate", 1e-310), ("speed", 1e300),
-                                        ("viscosity", math.inf), ("time_scale", 1e9)])
+@pytest.mark.parametrize(
+    "name,value",
+    [
+        ("probe.noise_rms", 1e308),
+        ("probe.gap_offset", 1.7e308),
+        ("probe.runout", 1.7e308),
+        ("speed_ramp_rate", 1e-310),
+        ("speed", 1e300),
+        ("viscosity", math.inf),
+        ("time_scale", 1e9),
+    ],
+)
 def test_absurd_runtime_values_are_refused(ros_node, name, value):
     ns = f"/absurd{int(time.time() * 1000) % 100000}"
     with NodeProcess("simulator", "-p", "time_scale:=1.0", "-r", f"__ns:={ns}") as sim:
         client = ros_node.create_client(SetParameters, f"{ns}/simulator/set_parameters")
         try:
-            res = call(ros_node, client, SetParameters.Request(parameters=[double(name, value)]), timeout=30)
+            res = call(
+                ros_node,
+                client,
+                SetParameters.Request(parameters=[double(name, value)]),
+                timeout=30,
+            )
             assert not res.results[0].successful and name.split(".")[-1] in res.results[0].reason
             # and a speed change after a refused ramp rate is an ordinary ramp/step, no overflow
-            ok = call(ros_node, client, SetParameters.Request(parameters=[double("speed", 90.0)]), timeout=30)
+            ok = call(
+                ros_node,
+                client,
+                SetParameters.Request(parameters=[double("speed", 90.0)]),
+                timeout=30,
+            )
             assert ok.results[0].successful
             spin_until(ros_node, lambda: False, 1.0)
             assert sim.proc.poll() is None, sim.stderr
@@ -215,8 +307,12 @@ def test_rig_refuses_a_non_empty_output_at_once(tmp_path):
     out.mkdir()
     (out / "keep").write_text("x")
     t0 = time.monotonic()
-    r = subprocess.run([shutil.which("ros2"), "run", "rotor_sim", "rig", "--out", str(out)], capture_output=True,
-                       text=True, timeout=60)
+    r = subprocess.run(
+        [shutil.which("ros2"), "run", "rotor_sim", "rig", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert r.returncode == 2 and "not an empty directory" in r.stderr
     assert "bag in" not in r.stdout and time.monotonic() - t0 < 20
     assert (out / "keep").read_text() == "x" and len(list(out.iterdir())) == 1
@@ -225,8 +321,22 @@ def test_rig_refuses_a_non_empty_output_at_once(tmp_path):
 def test_rig_ends_with_the_failing_childs_code(tmp_path):
     out = tmp_path / "bag"
     t0 = time.monotonic()
-    r = subprocess.run([shutil.which("ros2"), "run", "rotor_sim", "rig", "--out", str(out), "--", "-p", "dt:=1.0"],
-                       capture_output=True, text=True, timeout=90)
+    r = subprocess.run(
+        [
+            shutil.which("ros2"),
+            "run",
+            "rotor_sim",
+            "rig",
+            "--out",
+            str(out),
+            "--",
+            "-p",
+            "dt:=1.0",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=90,
+    )
     assert r.returncode == 2, r.stdout + r.stderr
     assert "simulator failed (exit code 2)" in r.stderr and "dt" in r.stderr
     assert time.monotonic() - t0 < 45
@@ -238,10 +348,28 @@ def test_rig_ends_with_the_failing_childs_code(tmp_path):
 def test_recorder_with_sim_time_does_not_deadlock_with_a_waiting_simulator(tmp_path):
     ns = f"/simtime{int(time.time() * 1000) % 100000}"
     out = tmp_path / "bag"
-    rec = NodeProcess("recorder", "-p", f"output:={out}", "-p", "use_sim_time:=true", "-p", "topics:=[probes/*]",
-                      "-r", f"__ns:={ns}")
-    sim = NodeProcess("simulator", "-p", "time_scale:=2.0", "-p", "duration:=3.0", "-p", "wait_for_subscribers:=1",
-                      "-r", f"__ns:={ns}")
+    rec = NodeProcess(
+        "recorder",
+        "-p",
+        f"output:={out}",
+        "-p",
+        "use_sim_time:=true",
+        "-p",
+        "topics:=[probes/*]",
+        "-r",
+        f"__ns:={ns}",
+    )
+    sim = NodeProcess(
+        "simulator",
+        "-p",
+        "time_scale:=2.0",
+        "-p",
+        "duration:=3.0",
+        "-p",
+        "wait_for_subscribers:=1",
+        "-r",
+        f"__ns:={ns}",
+    )
     try:
         assert sim.wait(60) == 0, sim.stderr
     finally:
@@ -266,11 +394,33 @@ def test_full_disk_stops_the_recorder_with_one_error_and_an_honest_metadata_yaml
     def small_disk():  # writes beyond 400 kB fail as on a full disk (EFBIG; SIGXFSZ is ignored by Python)
         resource.setrlimit(resource.RLIMIT_FSIZE, (400_000, 400_000))
 
-    rec = subprocess.Popen([shutil.which("ros2"), "run", "rotor_sim", "recorder", "--ros-args", "-p", f"output:={out}",
-                            "-p", "topics:=[probes/*]", "-p", "chunk_size:=65536", "-p", "compression:=none",
-                            "-r", f"__ns:={ns}"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                           preexec_fn=small_disk, start_new_session=True)
-    sim = NodeProcess("simulator", "-p", "time_scale:=1.0", "-p", "wait_for_subscribers:=1", "-r", f"__ns:={ns}")
+    rec = subprocess.Popen(
+        [
+            shutil.which("ros2"),
+            "run",
+            "rotor_sim",
+            "recorder",
+            "--ros-args",
+            "-p",
+            f"output:={out}",
+            "-p",
+            "topics:=[probes/*]",
+            "-p",
+            "chunk_size:=65536",
+            "-p",
+            "compression:=none",
+            "-r",
+            f"__ns:={ns}",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=small_disk,
+        start_new_session=True,
+    )
+    sim = NodeProcess(
+        "simulator", "-p", "time_scale:=1.0", "-p", "wait_for_subscribers:=1", "-r", f"__ns:={ns}"
+    )
     try:
         _, err = rec.communicate(timeout=60)  # it ends by itself: exit 1
     finally:
@@ -282,6 +432,10 @@ def test_full_disk_stops_the_recorder_with_one_error_and_an_honest_metadata_yaml
     assert len(errors) == 1 and "disk full" in errors[0] and "repair" in errors[0], err
     assert "Traceback" not in err
     assert not (out / ".metadata.yaml.part").exists()
-    meta = __import__("yaml").safe_load((out / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    meta = __import__("yaml").safe_load((out / "metadata.yaml").read_text())[
+        "rosbag2_bagfile_information"
+    ]
     held = sum(1 for _ in mb.messages(out))
-    assert held > 0 and meta["message_count"] == held  # what the bytes hold, not what was attempted
+    assert (
+        held > 0 and meta["message_count"] == held
+    )  # what the bytes hold, not what was attempted

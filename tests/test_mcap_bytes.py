@@ -20,7 +20,11 @@ from mcap.writer import CompressionType, IndexType, Writer
 
 import mcap_bytes as mb
 
-COMPRESSIONS = {"none": CompressionType.NONE, "lz4": CompressionType.LZ4, "zstd": CompressionType.ZSTD}
+COMPRESSIONS = {
+    "none": CompressionType.NONE,
+    "lz4": CompressionType.LZ4,
+    "zstd": CompressionType.ZSTD,
+}
 COMP_FIELD = {"none": "", "lz4": "lz4", "zstd": "zstd"}
 T0 = 1_700_000_000_000_000_000
 TOPICS = ("/rotor/probes/journal", "/diagnostics", "/clock")
@@ -31,25 +35,41 @@ def payload(i: int, topic: str) -> bytes:
     return b"\x00\x01\x00\x00" + topic.encode() + struct.pack("<I", i) + bytes(i % 17) * 3
 
 
-def write_mcap(path: Path, compression: str, messages: list[tuple[str, int]], chunk_size: int = 1024) -> None:
+def write_mcap(
+    path: Path, compression: str, messages: list[tuple[str, int]], chunk_size: int = 1024
+) -> None:
     """One file of the official writer, laid out as rosbag2 does (profile ros2, cdr, ros2msg, qos metadata)."""
     with open(path, "wb") as fh:
         w = Writer(fh, chunk_size=chunk_size, compression=COMPRESSIONS[compression])
         w.start(profile="ros2", library="test_mcap_bytes")
         sid = w.register_schema("std_msgs/msg/String", "ros2msg", b"string data\n")
-        ids = {t: w.register_channel(t, "cdr", sid, {"offered_qos_profiles": "- depth: 10\n"}) for t in TOPICS}
+        ids = {
+            t: w.register_channel(t, "cdr", sid, {"offered_qos_profiles": "- depth: 10\n"})
+            for t in TOPICS
+        }
         for seq, (topic, t) in enumerate(messages):
-            w.add_message(ids[topic], log_time=t, data=payload(seq, topic), publish_time=t, sequence=seq)
+            w.add_message(
+                ids[topic], log_time=t, data=payload(seq, topic), publish_time=t, sequence=seq
+            )
         w.add_metadata("rosbag2", {"serialized_metadata": "", "ros_distro": "jazzy"})
         w.finish()
 
 
 def plan(n: int, start: int = T0) -> list[tuple[str, int]]:
     """``n`` messages on the three topics, log times not strictly monotonic (as a recorder sees them)."""
-    return [(TOPICS[i % 3 if i % 5 else 0], start + i * 1_000_000 + (i % 4) * 400_000) for i in range(n)]
+    return [
+        (TOPICS[i % 3 if i % 5 else 0], start + i * 1_000_000 + (i % 4) * 400_000)
+        for i in range(n)
+    ]
 
 
-def write_bag(directory: Path, compression: str = "zstd", files: int = 1, n: int = 240, chunk_size: int = 1024) -> dict:
+def write_bag(
+    directory: Path,
+    compression: str = "zstd",
+    files: int = 1,
+    n: int = 240,
+    chunk_size: int = 1024,
+) -> dict:
     """A rosbag2-style bag: ``<name>_<i>.mcap`` by the official writer, plus a metadata.yaml; returns the truth."""
     directory.mkdir(parents=True)
     name = directory.name
@@ -59,28 +79,47 @@ def write_bag(directory: Path, compression: str = "zstd", files: int = 1, n: int
         fname = f"{name}_{k}.mcap"
         write_mcap(directory / fname, compression, msgs, chunk_size)
         truth["files"].append((fname, msgs))
-        truth["messages"].extend((topic, t, payload(seq, topic)) for seq, (topic, t) in enumerate(msgs))
+        truth["messages"].extend(
+            (topic, t, payload(seq, topic)) for seq, (topic, t) in enumerate(msgs)
+        )
     allm = [m for _, msgs in truth["files"] for m in msgs]
     times = [t for _, t in allm]
-    info = {"rosbag2_bagfile_information": {
-        "version": 9,
-        "storage_identifier": "mcap",
-        "duration": {"nanoseconds": max(times) - min(times)},
-        "starting_time": {"nanoseconds_since_epoch": min(times)},
-        "message_count": len(allm),
-        "topics_with_message_count": [
-            {"topic_metadata": {"name": t, "type": "std_msgs/msg/String", "serialization_format": "cdr",
-                                "offered_qos_profiles": "- depth: 10\n", "type_description_hash": ""},
-             "message_count": sum(1 for topic, _ in allm if topic == t)} for t in TOPICS],
-        "compression_format": "",
-        "compression_mode": "",
-        "relative_file_paths": [f for f, _ in truth["files"]],
-        "files": [{"path": f, "starting_time": {"nanoseconds_since_epoch": min(t for _, t in msgs)},
-                   "duration": {"nanoseconds": max(t for _, t in msgs) - min(t for _, t in msgs)},
-                   "message_count": len(msgs)} for f, msgs in truth["files"]],
-        "custom_data": None,
-        "ros_distro": "jazzy",
-    }}
+    info = {
+        "rosbag2_bagfile_information": {
+            "version": 9,
+            "storage_identifier": "mcap",
+            "duration": {"nanoseconds": max(times) - min(times)},
+            "starting_time": {"nanoseconds_since_epoch": min(times)},
+            "message_count": len(allm),
+            "topics_with_message_count": [
+                {
+                    "topic_metadata": {
+                        "name": t,
+                        "type": "std_msgs/msg/String",
+                        "serialization_format": "cdr",
+                        "offered_qos_profiles": "- depth: 10\n",
+                        "type_description_hash": "",
+                    },
+                    "message_count": sum(1 for topic, _ in allm if topic == t),
+                }
+                for t in TOPICS
+            ],
+            "compression_format": "",
+            "compression_mode": "",
+            "relative_file_paths": [f for f, _ in truth["files"]],
+            "files": [
+                {
+                    "path": f,
+                    "starting_time": {"nanoseconds_since_epoch": min(t for _, t in msgs)},
+                    "duration": {"nanoseconds": max(t for _, t in msgs) - min(t for _, t in msgs)},
+                    "message_count": len(msgs),
+                }
+                for f, msgs in truth["files"]
+            ],
+            "custom_data": None,
+            "ros_distro": "jazzy",
+        }
+    }
     (directory / "metadata.yaml").write_text(yaml.safe_dump(info, sort_keys=False))
     return truth
 
@@ -98,15 +137,23 @@ def fix_summary_crc(path: Path) -> None:
     f = mf.footer
     buf = bytearray(path.read_bytes())
     start = f.summary_start or f.offset
-    struct.pack_into("<I", buf, f.offset + 9 + 16, zlib.crc32(bytes(buf[start:f.offset + 9 + 16])))
+    struct.pack_into(
+        "<I", buf, f.offset + 9 + 16, zlib.crc32(bytes(buf[start : f.offset + 9 + 16]))
+    )
     path.write_bytes(bytes(buf))
 
 
 def chunk_fields(c) -> dict:
     """File offsets of a Chunk record's fields (spec: Chunk (op=0x06))."""
     base = c.offset + 9
-    return {"start": base, "end": base + 8, "usize": base + 16, "crc": base + 24,
-            "records_len": base + 32 + len(c.compression), "records": base + 40 + len(c.compression)}
+    return {
+        "start": base,
+        "end": base + 8,
+        "usize": base + 16,
+        "crc": base + 24,
+        "records_len": base + 32 + len(c.compression),
+        "records": base + 40 + len(c.compression),
+    }
 
 
 def has(problems: list[str], pattern: str) -> bool:
@@ -123,7 +170,9 @@ def test_official_writer_bag_verifies_clean(tmp_path, compression):
         assert mf.complete and mf.truncated_at is None and mf.errors == []
         assert len(mf.chunks) >= 4, "chunk_size is small: several chunks per file"
         assert {c.compression for c in mf.chunks} == {COMP_FIELD[compression]}
-        assert all(c.uncompressed_crc != 0 and c.actual_crc == c.uncompressed_crc for c in mf.chunks)
+        assert all(
+            c.uncompressed_crc != 0 and c.actual_crc == c.uncompressed_crc for c in mf.chunks
+        )
         assert [(mf.topic_of(m.channel_id), m.log_time) for m in mf.all_messages()] == msgs
         assert [m.sequence for m in mf.all_messages()] == list(range(len(msgs)))
         assert all(m.publish_time == m.log_time for m in mf.all_messages())
@@ -143,17 +192,36 @@ def test_parsed_records_match_what_was_written(tmp_path):
     # message indexes: channel -> [(log_time, offset)], offsets point at the message records in the chunk
     for c in mf.chunks:
         assert {m.offset for m in c.messages} == {o for recs in c.index.values() for _, o in recs}
-        assert c.messages[0].offset > 0 or c is not mf.chunks[0]  # first chunk starts with Schema/Channel records
+        assert (
+            c.messages[0].offset > 0 or c is not mf.chunks[0]
+        )  # first chunk starts with Schema/Channel records
     assert len(mf.chunk_indexes) == len(mf.chunks)
     st = mf.statistics[0]
     assert st.message_count == len(msgs) and st.chunk_count == len(mf.chunks)
-    assert st.message_start_time == min(t for _, t in msgs) and st.message_end_time == max(t for _, t in msgs)
-    assert st.channel_message_counts == {i + 1: sum(1 for t, _ in msgs if t == topic) for i, topic in enumerate(TOPICS)}
-    assert [(m.name, m.metadata) for m in mf.metadata] == [("rosbag2", {"serialized_metadata": "", "ros_distro": "jazzy"})]
-    assert [(i.name, i.metadata_offset) for i in mf.metadata_indexes] == [("rosbag2", mf.metadata[0].offset)]
-    assert {mb.OPCODE_NAMES[s.group_opcode] for s in mf.summary_offsets} >= {"Schema", "Channel", "Statistics",
-                                                                             "ChunkIndex", "MetadataIndex"}
-    assert mf.data_end is not None and mf.footer.summary_crc != 0 and mf.footer.summary_start > mf.data_end.offset
+    assert st.message_start_time == min(t for _, t in msgs) and st.message_end_time == max(
+        t for _, t in msgs
+    )
+    assert st.channel_message_counts == {
+        i + 1: sum(1 for t, _ in msgs if t == topic) for i, topic in enumerate(TOPICS)
+    }
+    assert [(m.name, m.metadata) for m in mf.metadata] == [
+        ("rosbag2", {"serialized_metadata": "", "ros_distro": "jazzy"})
+    ]
+    assert [(i.name, i.metadata_offset) for i in mf.metadata_indexes] == [
+        ("rosbag2", mf.metadata[0].offset)
+    ]
+    assert {mb.OPCODE_NAMES[s.group_opcode] for s in mf.summary_offsets} >= {
+        "Schema",
+        "Channel",
+        "Statistics",
+        "ChunkIndex",
+        "MetadataIndex",
+    }
+    assert (
+        mf.data_end is not None
+        and mf.footer.summary_crc != 0
+        and mf.footer.summary_start > mf.data_end.offset
+    )
     assert mf.trailing_magic and mf.size == mf.footer.offset + 29 + 8
 
 
@@ -161,13 +229,20 @@ def test_unchunked_file_and_data_crc(tmp_path):
     """Messages outside chunks, and the optional data section CRC (spec: Data End)."""
     p = tmp_path / "u.mcap"
     with open(p, "wb") as fh:
-        w = Writer(fh, use_chunking=False, enable_data_crcs=True, index_types=IndexType.ATTACHMENT | IndexType.METADATA)
+        w = Writer(
+            fh,
+            use_chunking=False,
+            enable_data_crcs=True,
+            index_types=IndexType.ATTACHMENT | IndexType.METADATA,
+        )
         w.start(profile="", library="x")
         sid = w.register_schema("s", "jsonschema", b"{}")
         cid = w.register_channel("/u", "json", sid)
         for i in range(10):
             w.add_message(cid, log_time=100 + i, data=b"{}", publish_time=100 + i, sequence=i)
-        w.add_attachment(create_time=1, log_time=2, name="a.txt", media_type="text/plain", data=b"hello")
+        w.add_attachment(
+            create_time=1, log_time=2, name="a.txt", media_type="text/plain", data=b"hello"
+        )
         w.finish()
     mf = mb.parse_file(p)
     assert mf.chunks == [] and len(mf.messages) == 10 and mf.data_end.data_section_crc != 0
@@ -215,18 +290,29 @@ def test_empty_last_chunk_from_writer_is_caught(tmp_path, monkeypatch, compressi
     mf = mb.parse_file(tmp_path / "bag" / fname)
     last = mf.chunks[-1]
     assert last.uncompressed_size == 0 and last.actual_size == 0 and last.messages == []
-    assert last.index_message_count > 0 and mf.errors == []  # structurally sound: only the meaning is wrong
+    assert (
+        last.index_message_count > 0 and mf.errors == []
+    )  # structurally sound: only the meaning is wrong
     if compression == "zstd":
-        assert Path(tmp_path / "bag" / fname).read_bytes()[
-            chunk_fields(last)["records"]:][:last.compressed_size] == zstandard.compress(b"")
+        assert Path(tmp_path / "bag" / fname).read_bytes()[chunk_fields(last)["records"] :][
+            : last.compressed_size
+        ] == zstandard.compress(b"")
     problems = mb.verify_bag(tmp_path / "bag")
-    assert has(problems, rf"^{fname}: chunk {len(mf.chunks) - 1} at offset {last.offset} is empty "
-                         rf"\(uncompressed_size 0, 0 bytes of records, no messages\) but its message index claims "
-                         rf"{last.index_message_count} messages$")
-    assert has(problems, rf"{fname}: Statistics at offset \d+: message_count is {len(truth['messages'])} but the "
-                         rf"file holds {len(truth['messages']) - last.index_message_count}$")
+    assert has(
+        problems,
+        rf"^{fname}: chunk {len(mf.chunks) - 1} at offset {last.offset} is empty "
+        rf"\(uncompressed_size 0, 0 bytes of records, no messages\) but its message index claims "
+        rf"{last.index_message_count} messages$",
+    )
+    assert has(
+        problems,
+        rf"{fname}: Statistics at offset \d+: message_count is {len(truth['messages'])} but the "
+        rf"file holds {len(truth['messages']) - last.index_message_count}$",
+    )
     assert has(problems, r"metadata.yaml: message_count is \d+ but the files hold \d+ messages")
-    assert has(problems, r"message_start_time/end_time are [1-9]\d*/[1-9]\d* but its messages span 0/0")
+    assert has(
+        problems, r"message_start_time/end_time are [1-9]\d*/[1-9]\d* but its messages span 0/0"
+    )
 
 
 @pytest.mark.parametrize("compression", sorted(COMPRESSIONS))
@@ -236,21 +322,29 @@ def test_last_chunk_payload_replaced_by_empty_frame_is_caught(tmp_path, compress
     truth = write_bag(tmp_path / "bag", compression)
     p = tmp_path / "bag" / truth["files"][0][0]
     last = mb.parse_file(p).chunks[-1]
-    empty = {"zstd": zstandard.compress(b""), "lz4": lz4.frame.compress(b""), "none": b""}[compression]
+    empty = {"zstd": zstandard.compress(b""), "lz4": lz4.frame.compress(b""), "none": b""}[
+        compression
+    ]
     f = chunk_fields(last)
     buf = bytearray(p.read_bytes())
     struct.pack_into("<QI", buf, f["usize"], 0, 0)
     struct.pack_into("<Q", buf, f["records_len"], len(empty))
-    buf[f["records"]:f["records"] + len(empty)] = empty
+    buf[f["records"] : f["records"] + len(empty)] = empty
     p.write_bytes(bytes(buf))
     mf = mb.parse_file(p)
     assert mf.chunks[-1].messages == [] and mf.chunks[-1].actual_size == 0
     problems = mb.verify_bag(tmp_path / "bag")
-    assert has(problems, rf"chunk {len(mf.chunks) - 1} at offset {last.offset} is empty .* but its message index "
-                         rf"claims {last.index_message_count} messages")
+    assert has(
+        problems,
+        rf"chunk {len(mf.chunks) - 1} at offset {last.offset} is empty .* but its message index "
+        rf"claims {last.index_message_count} messages",
+    )
     assert has(problems, r"Statistics at offset \d+: message_count is")
-    assert has(problems, rf"ChunkIndex at offset \d+: compressed_size {last.compressed_size}, the Chunk's records "
-                         rf"are {len(empty)}")
+    assert has(
+        problems,
+        rf"ChunkIndex at offset \d+: compressed_size {last.compressed_size}, the Chunk's records "
+        rf"are {len(empty)}",
+    )
 
 
 @pytest.mark.parametrize("compression", ["zstd", "none"])
@@ -259,32 +353,64 @@ def test_truncated_files_are_caught_at_any_offset(tmp_path, compression):
     p = tmp_path / "bag" / truth["files"][0][0]
     good = p.read_bytes()
     mf = mb.parse_file(p)
-    landmarks = {0, 1, 7, 8, 9, 16, mf.chunks[0].offset + 20, mf.chunks[0].offset + mf.chunks[0].length,
-                 mf.chunks[1].message_indexes[0].offset + 3, mf.data_end.offset, mf.footer.summary_start + 5,
-                 mf.footer.offset, mf.footer.offset + 28, len(good) - 8, len(good) - 1}
+    landmarks = {
+        0,
+        1,
+        7,
+        8,
+        9,
+        16,
+        mf.chunks[0].offset + 20,
+        mf.chunks[0].offset + mf.chunks[0].length,
+        mf.chunks[1].message_indexes[0].offset + 3,
+        mf.data_end.offset,
+        mf.footer.summary_start + 5,
+        mf.footer.offset,
+        mf.footer.offset + 28,
+        len(good) - 8,
+        len(good) - 1,
+    }
     # many prefixes (every byte near the ends, a stride between, the landmarks): must never crash, always
     # report the truncation
-    cuts = set(range(40)) | set(range(len(good) - 40, len(good))) | set(range(0, len(good), 7)) | landmarks
+    cuts = (
+        set(range(40))
+        | set(range(len(good) - 40, len(good)))
+        | set(range(0, len(good), 7))
+        | landmarks
+    )
     for cut in sorted(cuts):
         p.write_bytes(good[:cut])
         cut_mf = mb.parse_file(p)
-        assert not cut_mf.complete and cut_mf.truncated_at is not None and cut_mf.truncated_at <= cut, cut
+        assert (
+            not cut_mf.complete and cut_mf.truncated_at is not None and cut_mf.truncated_at <= cut
+        ), cut
         if cut in landmarks:
             problems = mb.verify_bag(tmp_path / "bag")
-            assert has(problems, rf"^{p.name}: truncated at offset \d+.*\(file incomplete\)"), (cut, problems)
-    p.write_bytes(good[:mf.chunks[2].offset + 30])
+            assert has(problems, rf"^{p.name}: truncated at offset \d+.*\(file incomplete\)"), (
+                cut,
+                problems,
+            )
+    p.write_bytes(good[: mf.chunks[2].offset + 30])
     problems = mb.verify_bag(tmp_path / "bag")
-    assert problems[0] == (f"{p.name}: truncated at offset {mf.chunks[2].offset}: Chunk record needs "
-                           f"{mf.chunks[2].length} bytes, only 30 left; no Footer record (file incomplete)")
+    assert problems[0] == (
+        f"{p.name}: truncated at offset {mf.chunks[2].offset}: Chunk record needs "
+        f"{mf.chunks[2].length} bytes, only 30 left; no Footer record (file incomplete)"
+    )
     assert has(problems, r"metadata.yaml: message_count is 60 but the files hold \d+ messages")
     p.write_bytes(good[:-8])
-    assert has(mb.verify_bag(tmp_path / "bag"), rf"truncated at offset {len(good) - 8}: trailing magic missing")
+    assert has(
+        mb.verify_bag(tmp_path / "bag"),
+        rf"truncated at offset {len(good) - 8}: trailing magic missing",
+    )
     # what a crash leaves on some file systems: a zero-filled tail
-    p.write_bytes(good[:mf.chunks[1].offset] + bytes(4096))
-    assert has(mb.verify_bag(tmp_path / "bag"), rf"invalid opcode 0x00 at offset {mf.chunks[1].offset}")
+    p.write_bytes(good[: mf.chunks[1].offset] + bytes(4096))
+    assert has(
+        mb.verify_bag(tmp_path / "bag"), rf"invalid opcode 0x00 at offset {mf.chunks[1].offset}"
+    )
     # what is left is still readable, up to the cut
-    assert [m[:2] for m in mb.messages(tmp_path / "bag")] == [(t, lt) for t, lt, _ in truth["messages"]][
-        :len(mf.chunks[0].messages)]
+    assert [m[:2] for m in mb.messages(tmp_path / "bag")] == [
+        (t, lt) for t, lt, _ in truth["messages"]
+    ][: len(mf.chunks[0].messages)]
 
 
 @pytest.mark.parametrize("compression", sorted(COMPRESSIONS))
@@ -307,7 +433,8 @@ def test_flipped_byte_inside_a_chunk_is_caught(tmp_path, compression):
     if compression == "none":
         assert [x for x in problems if not x.startswith("metadata")] == [
             f"{p.name}: chunk 1 at offset {c.offset}: CRC mismatch: uncompressed_crc field 0x{c.uncompressed_crc:08x}, "
-            f"records have CRC32 0x{zlib.crc32(bytes(buf[c.records_offset:c.records_offset + c.compressed_size])):08x}"]
+            f"records have CRC32 0x{zlib.crc32(bytes(buf[c.records_offset : c.records_offset + c.compressed_size])):08x}"
+        ]
 
 
 def test_statistics_message_count_off_by_one(tmp_path):
@@ -316,10 +443,13 @@ def test_statistics_message_count_off_by_one(tmp_path):
     st = mb.parse_file(p).statistics[0]
     n = len(truth["messages"])
     patch(p, st.offset + 9, "<Q", n + 1)
-    assert has(mb.verify_bag(tmp_path / "bag"), rf"{p.name}: Footer at offset \d+: summary CRC mismatch")
+    assert has(
+        mb.verify_bag(tmp_path / "bag"), rf"{p.name}: Footer at offset \d+: summary CRC mismatch"
+    )
     fix_summary_crc(p)
     assert mb.verify_bag(tmp_path / "bag") == [
-        f"{p.name}: Statistics at offset {st.offset}: message_count is {n + 1} but the file holds {n}"]
+        f"{p.name}: Statistics at offset {st.offset}: message_count is {n + 1} but the file holds {n}"
+    ]
 
 
 def test_statistics_channel_counts_and_times(tmp_path):
@@ -330,13 +460,17 @@ def test_statistics_channel_counts_and_times(tmp_path):
     fix_summary_crc(p)
     assert mb.verify_bag(tmp_path / "bag") == [
         f"{p.name}: Statistics at offset {st.offset}: message_end_time is {st.message_end_time + 1} but the file "
-        f"holds {st.message_end_time}"]
+        f"holds {st.message_end_time}"
+    ]
     patch(p, st.offset + 9 + 8 + 2 + 4 * 4 + 8, "<Q", st.message_end_time)
     # channel_message_counts: <uint32 map length> then (uint16 channel, uint64 count) pairs
     patch(p, st.offset + 9 + 8 + 2 + 4 * 4 + 16 + 4 + 2, "<Q", st.channel_message_counts[1] - 1)
     fix_summary_crc(p)
-    assert has(mb.verify_bag(tmp_path / "bag"), r"channel_message_counts disagree with the file, channel: "
-                                                 r"\(claimed, actual\) \{1: \(\d+, \d+\)\}")
+    assert has(
+        mb.verify_bag(tmp_path / "bag"),
+        r"channel_message_counts disagree with the file, channel: "
+        r"\(claimed, actual\) \{1: \(\d+, \d+\)\}",
+    )
 
 
 def test_message_index_pointing_elsewhere(tmp_path):
@@ -347,8 +481,11 @@ def test_message_index_pointing_elsewhere(tmp_path):
     # MessageIndex: channel_id u16, then Array<(log_time u64, offset u64)> with a u32 byte length
     patch(p, mi.offset + 9 + 2 + 4 + 8, "<Q", mi.records[0][1] + 1)
     problems = mb.verify_bag(tmp_path / "bag")
-    assert has(problems, rf"chunk 2 at offset {c.offset}: message index does not match the chunk's messages: 1 "
-                         rf"messages in the chunk are not indexed .*; 1 index entries match no message")
+    assert has(
+        problems,
+        rf"chunk 2 at offset {c.offset}: message index does not match the chunk's messages: 1 "
+        rf"messages in the chunk are not indexed .*; 1 index entries match no message",
+    )
     patch(p, mi.offset + 9 + 2 + 4 + 8, "<Q", mi.records[0][1])
     patch(p, mi.offset + 9 + 2 + 4, "<Q", mi.records[0][0] + 5)
     assert has(mb.verify_bag(tmp_path / "bag"), r"message index does not match")
@@ -361,16 +498,24 @@ def test_chunk_times_and_chunk_index(tmp_path):
     c, ci = mf.chunks[1], mf.chunk_indexes[1]
     patch(p, chunk_fields(c)["end"], "<Q", c.message_end_time - 1)
     problems = mb.verify_bag(tmp_path / "bag")
-    assert has(problems, rf"chunk 1 at offset {c.offset}: message_start_time/end_time are {c.message_start_time}/"
-                         rf"{c.message_end_time - 1} but its messages span {c.message_start_time}/{c.message_end_time}")
-    assert has(problems, rf"ChunkIndex at offset {ci.offset}: start/end time .* the Chunk record says")
+    assert has(
+        problems,
+        rf"chunk 1 at offset {c.offset}: message_start_time/end_time are {c.message_start_time}/"
+        rf"{c.message_end_time - 1} but its messages span {c.message_start_time}/{c.message_end_time}",
+    )
+    assert has(
+        problems, rf"ChunkIndex at offset {ci.offset}: start/end time .* the Chunk record says"
+    )
     patch(p, chunk_fields(c)["end"], "<Q", c.message_end_time)
     assert mb.verify_bag(tmp_path / "bag") == []
     patch(p, ci.offset + 9 + 16, "<Q", ci.chunk_start_offset + 1)  # chunk_start_offset
     fix_summary_crc(p)
     problems = mb.verify_bag(tmp_path / "bag")
-    assert has(problems, rf"ChunkIndex at offset {ci.offset}: chunk_start_offset {ci.chunk_start_offset + 1} is not "
-                         rf"the offset of a Chunk record")
+    assert has(
+        problems,
+        rf"ChunkIndex at offset {ci.offset}: chunk_start_offset {ci.chunk_start_offset + 1} is not "
+        rf"the offset of a Chunk record",
+    )
     assert has(problems, rf"chunk 1 at offset {c.offset} has 0 Chunk Index records")
 
 
@@ -381,7 +526,9 @@ def test_metadata_yaml_message_count_off_by_one(tmp_path):
     n = len(truth["messages"])
     doc["rosbag2_bagfile_information"]["message_count"] = n - 1
     meta.write_text(yaml.safe_dump(doc))
-    assert mb.verify_bag(tmp_path / "bag") == [f"metadata.yaml: message_count is {n - 1} but the files hold {n} messages"]
+    assert mb.verify_bag(tmp_path / "bag") == [
+        f"metadata.yaml: message_count is {n - 1} but the files hold {n} messages"
+    ]
     doc["rosbag2_bagfile_information"]["message_count"] = n
     doc["rosbag2_bagfile_information"]["topics_with_message_count"][1]["message_count"] += 1
     doc["rosbag2_bagfile_information"]["files"][1]["message_count"] += 1
@@ -389,10 +536,21 @@ def test_metadata_yaml_message_count_off_by_one(tmp_path):
     doc["rosbag2_bagfile_information"]["starting_time"]["nanoseconds_since_epoch"] -= 1
     meta.write_text(yaml.safe_dump(doc))
     problems = mb.verify_bag(tmp_path / "bag")
-    assert has(problems, rf"^metadata.yaml: topic {TOPICS[1]} message_count is \d+ but the files hold \d+$")
-    assert has(problems, r"^metadata.yaml: files entry bag_1.mcap message_count is 241 but the file holds 240$")
-    assert has(problems, r"^metadata.yaml: duration.nanoseconds is \d+, max - min log_time is \d+$")
-    assert has(problems, r"^metadata.yaml: starting_time.nanoseconds_since_epoch is \d+, the minimum log_time is \d+$")
+    assert has(
+        problems,
+        rf"^metadata.yaml: topic {TOPICS[1]} message_count is \d+ but the files hold \d+$",
+    )
+    assert has(
+        problems,
+        r"^metadata.yaml: files entry bag_1.mcap message_count is 241 but the file holds 240$",
+    )
+    assert has(
+        problems, r"^metadata.yaml: duration.nanoseconds is \d+, max - min log_time is \d+$"
+    )
+    assert has(
+        problems,
+        r"^metadata.yaml: starting_time.nanoseconds_since_epoch is \d+, the minimum log_time is \d+$",
+    )
     assert len(problems) == 4
 
 
@@ -400,11 +558,20 @@ def test_missing_and_unlisted_files(tmp_path):
     truth = write_bag(tmp_path / "bag", "zstd", files=2)
     (tmp_path / "bag" / "bag_1.mcap").unlink()
     problems = mb.verify_bag(tmp_path / "bag")
-    assert "metadata.yaml: relative_file_paths names bag_1.mcap, which is not in the bag directory" in problems
-    assert f"metadata.yaml: message_count is {len(truth['messages'])} but the files hold 240 messages" in problems
+    assert (
+        "metadata.yaml: relative_file_paths names bag_1.mcap, which is not in the bag directory"
+        in problems
+    )
+    assert (
+        f"metadata.yaml: message_count is {len(truth['messages'])} but the files hold 240 messages"
+        in problems
+    )
     shutil.copy(tmp_path / "bag" / "bag_0.mcap", tmp_path / "bag" / "bag_7.mcap")
     problems = mb.verify_bag(tmp_path / "bag")
-    assert "metadata.yaml: bag_7.mcap is in the bag directory but not in relative_file_paths" in problems
+    assert (
+        "metadata.yaml: bag_7.mcap is in the bag directory but not in relative_file_paths"
+        in problems
+    )
     (tmp_path / "bag" / "metadata.yaml").unlink()
     assert mb.verify_bag(tmp_path / "bag") == ["metadata.yaml: missing"]
 

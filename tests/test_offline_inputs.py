@@ -29,17 +29,32 @@ N = 4000  # 1 s: one analysis window
 def signal_arrays(n: int = N) -> dict[str, np.ndarray]:
     """A valid ``t, x, y, phase, speed`` signal (a 1X orbit of 3 um)."""
     t = np.arange(n) / FS
-    return {"t": t, "x": 3e-6 * np.cos(2 * np.pi * F * t - 1.0), "y": 3e-6 * np.sin(2 * np.pi * F * t - 1.0),
-            "phase": np.mod(2 * np.pi * F * t, 2 * np.pi), "speed": np.array(F)}
+    return {
+        "t": t,
+        "x": 3e-6 * np.cos(2 * np.pi * F * t - 1.0),
+        "y": 3e-6 * np.sin(2 * np.pi * F * t - 1.0),
+        "phase": np.mod(2 * np.pi * F * t, 2 * np.pi),
+        "speed": np.array(F),
+    }
 
 
 def simulate_arrays(n: int = N, speed: float = F) -> dict[str, np.ndarray]:
     """The layout ``simulate`` writes: t, xc, yc, xj, yj, theta, metadata (JSON string) and speed."""
     s = signal_arrays(n)
-    meta = {"case": 2, "params": {"mass": 1.0, "stiffness": 2.0e6, "clearance": 1e-4, "speed": speed}}
-    return {"t": s["t"], "xc": s["x"], "yc": s["y"], "xj": 0.5 * s["x"], "yj": 0.5 * s["y"],
-            "theta": 2 * np.pi * speed * s["t"], "metadata": np.array(json.dumps(meta)),
-            "speed": np.array(speed)}
+    meta = {
+        "case": 2,
+        "params": {"mass": 1.0, "stiffness": 2.0e6, "clearance": 1e-4, "speed": speed},
+    }
+    return {
+        "t": s["t"],
+        "xc": s["x"],
+        "yc": s["y"],
+        "xj": 0.5 * s["x"],
+        "yj": 0.5 * s["y"],
+        "theta": 2 * np.pi * speed * s["t"],
+        "metadata": np.array(json.dumps(meta)),
+        "speed": np.array(speed),
+    }
 
 
 Maker = Callable[[Path], Path]
@@ -91,7 +106,7 @@ def corrupt_member() -> bytes:
     """A compressed ``.npz`` with bytes in the middle of its data flipped (deflate or CRC error)."""
     b = bytearray(valid_npz_bytes(compressed=True))
     mid = len(b) // 2
-    b[mid:mid + 16] = bytes(x ^ 0xFF for x in b[mid:mid + 16])
+    b[mid : mid + 16] = bytes(x ^ 0xFF for x in b[mid : mid + 16])
     return bytes(b)
 
 
@@ -227,38 +242,97 @@ class Case:
 CASES: list = [
     # files that are not an .npz archive
     Case("empty-file", raw("x.npz", b""), 2, "empty file"),
-    Case("random-bytes", raw("x.npz", lambda: np.random.default_rng(1).bytes(500)), 2, "not an .npz file"),
+    Case(
+        "random-bytes",
+        raw("x.npz", lambda: np.random.default_rng(1).bytes(500)),
+        2,
+        "not an .npz file",
+    ),
     Case("PK-but-not-zip", raw("x.npz", b"PK" + b"\x01" * 200), 2, "not an .npz file"),
-    Case("zip-header-then-garbage", raw("x.npz", b"PK\x03\x04" + b"\x00" * 200), 2, "not a readable .npz"),
-    Case("empty-zip-end-record-then-garbage", raw("x.npz", b"PK\x05\x06garbage"), 2, "not a readable .npz"),
-    Case("truncated-npz", raw("x.npz", lambda: valid_npz_bytes()[:5000]), 2, "not a readable .npz"),
+    Case(
+        "zip-header-then-garbage",
+        raw("x.npz", b"PK\x03\x04" + b"\x00" * 200),
+        2,
+        "not a readable .npz",
+    ),
+    Case(
+        "empty-zip-end-record-then-garbage",
+        raw("x.npz", b"PK\x05\x06garbage"),
+        2,
+        "not a readable .npz",
+    ),
+    Case(
+        "truncated-npz", raw("x.npz", lambda: valid_npz_bytes()[:5000]), 2, "not a readable .npz"
+    ),
     Case("corrupt-member", raw("x.npz", corrupt_member), 2, "is unreadable"),
     Case("npy-renamed-npz", npy_as_npz, 2, "a single .npy array"),
     Case("directory-named-npz", directory("d.npz"), 2, "cannot read"),
     Case("no-such-file", missing, 2, "no such file"),
     Case("csv-given", raw("run.csv", b"t,x\n0,1\n"), 2, "unknown file type '.csv'"),
-    Case("member-not-npy", zip_members({"t.npy": b"hello", "x.npy": b"", "y.npy": b"", "phase.npy": b"",
-                                        "speed.npy": b""}), 2, "is not a numpy array"),
-    Case("member-bad-npy-header", zip_members({f"{k}.npy": b"\x93NUMPY\x01\x00\x10\x00{'descr': junk}\n"
-                                               for k in ("t", "x", "y", "phase", "speed")}),
-         2, "is unreadable"),
+    Case(
+        "member-not-npy",
+        zip_members(
+            {"t.npy": b"hello", "x.npy": b"", "y.npy": b"", "phase.npy": b"", "speed.npy": b""}
+        ),
+        2,
+        "is not a numpy array",
+    ),
+    Case(
+        "member-bad-npy-header",
+        zip_members(
+            {
+                f"{k}.npy": b"\x93NUMPY\x01\x00\x10\x00{'descr': junk}\n"
+                for k in ("t", "x", "y", "phase", "speed")
+            }
+        ),
+        2,
+        "is unreadable",
+    ),
     # arrays missing
     Case("no-arrays", npz(dict), 2, "expected arrays"),
     Case("only-t-and-x", sig(y=None, phase=None), 2, "expected arrays"),
     Case("no-speed", sig(speed=None), 2, "need a 'speed'"),
     # metadata
-    Case("metadata-not-json", sim(metadata=meta_text("{not json")), 2, "array 'metadata' is not valid JSON"),
-    Case("metadata-json-list", sim(metadata=meta_text("[1, 2]")), 2, "must be a JSON object, got list"),
-    Case("metadata-params-list", sim(metadata=meta_text('{"params": [1]}')), 2,
-         "'params' in array 'metadata'"),
+    Case(
+        "metadata-not-json",
+        sim(metadata=meta_text("{not json")),
+        2,
+        "array 'metadata' is not valid JSON",
+    ),
+    Case(
+        "metadata-json-list",
+        sim(metadata=meta_text("[1, 2]")),
+        2,
+        "must be a JSON object, got list",
+    ),
+    Case(
+        "metadata-params-list",
+        sim(metadata=meta_text('{"params": [1]}')),
+        2,
+        "'params' in array 'metadata'",
+    ),
     Case("metadata-not-utf8", sim(metadata=meta_text(b"\xff\xfe{")), 2, "not UTF-8"),
-    Case("metadata-numbers", sim(metadata=meta_text(np.arange(3.0))), 2, "must be one JSON string"),
-    Case("metadata-mass-text", sim(metadata=meta_params(mass="heavy", stiffness=1e6)), 2,
-         "metadata params.mass must be a number"),
-    Case("metadata-stiffness-negative", sim(metadata=meta_params(mass=1.0, stiffness=-1e6)), 2,
-         "params.stiffness must be a finite number > 0"),
-    Case("metadata-clearance-nan", sim(metadata=meta_text('{"params": {"clearance": NaN}}')), 2,
-         "params.clearance must be a finite number > 0, got nan"),
+    Case(
+        "metadata-numbers", sim(metadata=meta_text(np.arange(3.0))), 2, "must be one JSON string"
+    ),
+    Case(
+        "metadata-mass-text",
+        sim(metadata=meta_params(mass="heavy", stiffness=1e6)),
+        2,
+        "metadata params.mass must be a number",
+    ),
+    Case(
+        "metadata-stiffness-negative",
+        sim(metadata=meta_params(mass=1.0, stiffness=-1e6)),
+        2,
+        "params.stiffness must be a finite number > 0",
+    ),
+    Case(
+        "metadata-clearance-nan",
+        sim(metadata=meta_text('{"params": {"clearance": NaN}}')),
+        2,
+        "params.clearance must be a finite number > 0, got nan",
+    ),
     # speed (t, x, y, phase layout)
     Case("speed-text", sig(speed=np.array("fast")), 2, "array 'speed' (Hz) must be one number"),
     Case("speed-nan", sig(speed=np.array(np.nan)), 2, "must be a finite number > 0, got nan"),
@@ -267,42 +341,95 @@ CASES: list = [
     Case("speed-inf", sig(speed=np.array(np.inf)), 2, "must be a finite number > 0, got inf"),
     Case("speed-two-values", sig(speed=np.array([30.0, 31.0])), 2, "must be one number"),
     # the arrays themselves
-    *[Case(f"2d-{k}", sig(**{k: two_d}), 2, f"array '{k}' must be 1-D") for k in ("t", "x", "y", "phase")],
-    Case("nan-in-t", sig(t=with_nan()), 2,
-         "array 't' holds 1 non-finite value (the first, nan, at index 100)"),
-    Case("inf-in-x", sig(x=lambda a: np.where(np.arange(len(a)) == 7, np.inf, a)), 2,
-         "array 'x' holds 1 non-finite"),
-    Case("object-array", sig(x=as_objects), 2, "array 'x' is unreadable (Object arrays cannot be loaded"),
+    *[
+        Case(f"2d-{k}", sig(**{k: two_d}), 2, f"array '{k}' must be 1-D")
+        for k in ("t", "x", "y", "phase")
+    ],
+    Case(
+        "nan-in-t",
+        sig(t=with_nan()),
+        2,
+        "array 't' holds 1 non-finite value (the first, nan, at index 100)",
+    ),
+    Case(
+        "inf-in-x",
+        sig(x=lambda a: np.where(np.arange(len(a)) == 7, np.inf, a)),
+        2,
+        "array 'x' holds 1 non-finite",
+    ),
+    Case(
+        "object-array",
+        sig(x=as_objects),
+        2,
+        "array 'x' is unreadable (Object arrays cannot be loaded",
+    ),
     Case("string-array", sig(y=lambda a: a.astype(str)), 2, "array 'y' holds text"),
     Case("complex-x", sig(x=lambda a: a + 1j * a), 2, "array 'x' holds complex numbers"),
     Case("bool-phase", sig(phase=lambda a: a > 1), 2, "array 'phase' holds booleans"),
-    Case("x-shorter", sig(x=lambda a: a[:-1]), 2,
-         "arrays differ in length (t 4000, x 3999, y 4000, phase 4000)"),
+    Case(
+        "x-shorter",
+        sig(x=lambda a: a[:-1]),
+        2,
+        "arrays differ in length (t 4000, x 3999, y 4000, phase 4000)",
+    ),
     Case("phase-longer", sig(phase=lambda a: np.append(a, 0.0)), 2, "arrays differ in length"),
     Case("t-shorter", sig(t=lambda a: a[:100]), 2, "arrays differ in length"),
     Case("t-swapped", sig(t=swap), 2, "sample times 't' must increase; t[11]"),
-    Case("t-constant", sig(t=lambda a: np.zeros_like(a)), 2, "sample times 't' must increase; t[1] = 0 s"),
+    Case(
+        "t-constant",
+        sig(t=lambda a: np.zeros_like(a)),
+        2,
+        "sample times 't' must increase; t[1] = 0 s",
+    ),
     Case("t-huge", sig(t=lambda a: a + 1e300), 2, "must increase"),  # 1e300 + dt == 1e300
     Case("t-beyond-int64-ns", sig(t=lambda a: a * 1e3 + 1e12), 2, "must lie within"),
-    Case("zero-length-arrays", npz(lambda: {k: np.zeros(0) for k in ("t", "x", "y", "phase")}
-                                   | {"speed": np.array(F)}), 2, "0 samples; at least 2"),
+    Case(
+        "zero-length-arrays",
+        npz(lambda: {k: np.zeros(0) for k in ("t", "x", "y", "phase")} | {"speed": np.array(F)}),
+        2,
+        "0 samples; at least 2",
+    ),
     Case("one-sample", npz(lambda: signal_arrays(1)), 2, "1 sample; at least 2"),
     # the simulate layout
-    Case("sim-xj-shorter", sim(xj=lambda a: a[:-5]), 2,
-         "arrays differ in length (t 4000, xc 4000, yc 4000, xj 3995"),
+    Case(
+        "sim-xj-shorter",
+        sim(xj=lambda a: a[:-5]),
+        2,
+        "arrays differ in length (t 4000, xc 4000, yc 4000, xj 3995",
+    ),
     Case("sim-theta-longer", sim(theta=lambda a: np.append(a, 1.0)), 2, "theta 4001"),
     Case("sim-nan-yc", sim(yc=with_nan(3)), 2, "array 'yc' holds 1 non-finite"),
     Case("sim-nan-theta", sim(theta=with_nan(3)), 2, "array 'theta' holds 1 non-finite"),
     Case("sim-2d-xc", sim(xc=two_d), 2, "array 'xc' must be 1-D"),
-    Case("sim-speed-nan", sim(speed=np.array(np.nan)), 2, "array 'speed' (Hz) must be a finite number >= 0"),
-    Case("sim-no-theta-speed-zero", npz(lambda: simulate_arrays(speed=0.0), theta=None), 2,
-         "no 'theta' array"),
-    Case("sim-no-theta-no-speed", npz(lambda: simulate_arrays(), theta=None, speed=None,
-                                      metadata=np.array("{}")), 2, "no 'theta' array"),
+    Case(
+        "sim-speed-nan",
+        sim(speed=np.array(np.nan)),
+        2,
+        "array 'speed' (Hz) must be a finite number >= 0",
+    ),
+    Case(
+        "sim-no-theta-speed-zero",
+        npz(lambda: simulate_arrays(speed=0.0), theta=None),
+        2,
+        "no 'theta' array",
+    ),
+    Case(
+        "sim-no-theta-no-speed",
+        npz(lambda: simulate_arrays(), theta=None, speed=None, metadata=np.array("{}")),
+        2,
+        "no 'theta' array",
+    ),
     # good inputs: the checks refuse none of them
     Case("ok-signal", sig(), 0, '"signal"'),
-    Case("ok-signal-int16-counts", sig(x=lambda a: (a * 1e9).astype(np.int16),  # ADC counts, not m
-                                       y=lambda a: (a * 1e9).astype(np.int16)), 0, '"signal"'),
+    Case(
+        "ok-signal-int16-counts",
+        sig(
+            x=lambda a: (a * 1e9).astype(np.int16),  # ADC counts, not m
+            y=lambda a: (a * 1e9).astype(np.int16),
+        ),
+        0,
+        '"signal"',
+    ),
     Case("ok-simulate-layout", sim(), 0, '"journal"'),
     Case("ok-simulate-shaft-at-rest", npz(lambda: simulate_arrays(speed=0.0)), 0, '"journal"'),
     Case("ok-simulate-no-metadata", sim(metadata=None, speed=None), 0, '"journal"'),
@@ -312,7 +439,12 @@ CASES: list = [
 MCAP = "not an MCAP file"
 for cmd, eight, garbage_meta, unlisted in [
     ("analyze", (2, "no readable probe blocks"), (0, '"disc"'), (0, '"disc"')),
-    ("info", (1, "is damaged"), (1, "unreadable metadata.yaml"), (1, "metadata.yaml lists files []")),
+    (
+        "info",
+        (1, "is damaged"),
+        (1, "unreadable metadata.yaml"),
+        (1, "metadata.yaml lists files []"),
+    ),
     ("repair", (2, "no readable message to repair"), (0, '"messages": 44'), (0, '"messages": 44')),
 ]:
     CASES += [
@@ -321,13 +453,29 @@ for cmd, eight, garbage_meta, unlisted in [
         Case(f"{cmd}-readme-renamed-mcap", readme_as_mcap, 2, MCAP, cmd),
         Case(f"{cmd}-random-100-bytes-mcap", random_mcap, 2, MCAP, cmd),
         Case(f"{cmd}-empty-mcap", raw("empty.mcap", b""), 2, "empty file", cmd),
-        Case(f"{cmd}-garbage-metadata-yaml", garbage_metadata, *garbage_meta, cmd,
-             messages=44 if cmd != "analyze" else None),
-        Case(f"{cmd}-metadata-lists-no-files", no_listed_files, *unlisted, cmd,
-             messages=44 if cmd != "analyze" else None),
+        Case(
+            f"{cmd}-garbage-metadata-yaml",
+            garbage_metadata,
+            *garbage_meta,
+            cmd,
+            messages=44 if cmd != "analyze" else None,
+        ),
+        Case(
+            f"{cmd}-metadata-lists-no-files",
+            no_listed_files,
+            *unlisted,
+            cmd,
+            messages=44 if cmd != "analyze" else None,
+        ),
         # a directory that happens to be named *.mcap is not a file of the bag: ignored, nothing lost
-        Case(f"{cmd}-directory-named-mcap-in-bag", directory_named_mcap, 0, "disc" if cmd == "analyze" else "/rig/probes/disc",
-             cmd, messages=44 if cmd != "analyze" else None),
+        Case(
+            f"{cmd}-directory-named-mcap-in-bag",
+            directory_named_mcap,
+            0,
+            "disc" if cmd == "analyze" else "/rig/probes/disc",
+            cmd,
+            messages=44 if cmd != "analyze" else None,
+        ),
         Case(f"{cmd}-empty-directory", empty_dir, 2, "no .mcap files", cmd),
     ]
 
@@ -342,8 +490,12 @@ def argv(case: Case, path: Path, d: Path) -> list[str]:
     return ["bag", "repair", str(path), "--out", str(d / "repaired")]
 
 
-PARAMS = [pytest.param(c, id=c.id, marks=[pytest.mark.xfail(reason=XFAIL[c.id], strict=True)])
-          if c.id in XFAIL else pytest.param(c, id=c.id) for c in CASES]
+PARAMS = [
+    pytest.param(c, id=c.id, marks=[pytest.mark.xfail(reason=XFAIL[c.id], strict=True)])
+    if c.id in XFAIL
+    else pytest.param(c, id=c.id)
+    for c in CASES
+]
 
 
 @pytest.mark.parametrize("case", PARAMS)
@@ -361,8 +513,11 @@ def test_offline_input(case: Case, tmp_path: Path) -> None:
     else:
         assert len(lines) == 1, f"stderr is {len(lines)} lines:\n{err}"
         assert case.fragment in err, err
-        prefix = {"analyze": "rotor_sim analyze: error: ", "info": "rotor_sim bag: error: ",
-                  "repair": "rotor_sim bag: error: "}[case.command]
+        prefix = {
+            "analyze": "rotor_sim analyze: error: ",
+            "info": "rotor_sim bag: error: ",
+            "repair": "rotor_sim bag: error: ",
+        }[case.command]
         if case.code == 1:
             assert lines[0].startswith(f"bag info: {path} is damaged: "), err
             json.loads(out)

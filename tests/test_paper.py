@@ -33,7 +33,9 @@ def test_results_come_from_the_simulation(paper_out):
     # Sec. 3.1: unbalance forcing at the 50 Hz running speed dominates the disc
     assert s1["peaks"]["xc"][0]["frequency"] == pytest.approx(50.0, abs=0.1)
     assert s1["peaks"]["xc"][0]["relative_power"] == 1.0
-    assert s1["natural_frequency"] == pytest.approx((1e6 / 10) ** 0.5 / (2 * 3.141592653589793), rel=1e-9)
+    assert s1["natural_frequency"] == pytest.approx(
+        (1e6 / 10) ** 0.5 / (2 * 3.141592653589793), rel=1e-9
+    )
     # W = m g and 2 R L p0 from Table 1: 10 kg x 9.81; 2 x 0.05 x 0.05 x 2e5 Pa
     assert s1["static_load"] == pytest.approx(98.1) and s1["supply_force"] == pytest.approx(1000.0)
     # Simulation 2 cavitated at the Table's 1e-3 s reaches the wall: reported with its time, the set goes on
@@ -49,7 +51,11 @@ def test_results_come_from_the_simulation(paper_out):
 def test_report_has_a_row_and_verdict_per_run(paper_out):
     text = (paper_out / "report.md").read_text()
     main_table = text.split("## Convergence")[0]
-    rows = [ln for ln in main_table.splitlines() if ln.startswith("| Sim. ") and ("agrees" in ln or "differs" in ln)]
+    rows = [
+        ln
+        for ln in main_table.splitlines()
+        if ln.startswith("| Sim. ") and ("agrees" in ln or "differs" in ln)
+    ]
     assert len(rows) == 10
     assert "260 Hz" in text and "8 and 72 Hz" in text
     assert "reaches the wall at t =" in text

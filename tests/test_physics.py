@@ -18,7 +18,14 @@ def ocvirk_pi_film(load, K, omega):
     W = K omega eps / (1-eps^2)^2 * sqrt(eps^2 + (pi/4)^2 (1 - eps^2)),
     tan(psi) = pi sqrt(1 - eps^2) / (4 eps)  (attitude from the load line).
     """
-    f = lambda e: K * omega * e / (1 - e * e) ** 2 * math.sqrt(e * e + (math.pi / 4) ** 2 * (1 - e * e)) - load
+    f = (
+        lambda e: K
+        * omega
+        * e
+        / (1 - e * e) ** 2
+        * math.sqrt(e * e + (math.pi / 4) ** 2 * (1 - e * e))
+        - load
+    )
     eps = brentq(f, 1e-12, 1 - 1e-12, xtol=1e-15, rtol=1e-15)
     psi = math.atan(math.pi * math.sqrt(1 - eps * eps) / (4 * eps))
     return eps, psi
@@ -27,17 +34,23 @@ def ocvirk_pi_film(load, K, omega):
 def test_cavitated_journal_settles_at_ocvirk_equilibrium():
     # Case 1 geometry, no unbalance, no supply pressure; speed chosen so that the
     # equilibrium eccentricity is high (~0.8) where the pi-film equilibrium is stable.
-    base = resolve_run(1, "cavitated", {"unbalance": 0.0, "supply_pressure": 0.0, "speed": 0.5}).params
+    base = resolve_run(
+        1, "cavitated", {"unbalance": 0.0, "supply_pressure": 0.0, "speed": 0.5}
+    ).params
     K, W = base.bearing_coefficient, base.static_load
     eps, psi = ocvirk_pi_film(W, K, base.omega)
     assert 0.6 < eps < 0.95
     c = base.clearance
     xj, yj = eps * c * math.sin(psi), -eps * c * math.cos(psi)
     # start 5 % off the equilibrium, disc at its static deflection W/k below the journal
-    p = base.with_overrides({
-        "initial.xj": 0.95 * xj, "initial.yj": 0.95 * yj,
-        "initial.xc": 0.95 * xj, "initial.yc": 0.95 * yj - W / base.stiffness,
-    })
+    p = base.with_overrides(
+        {
+            "initial.xj": 0.95 * xj,
+            "initial.yj": 0.95 * yj,
+            "initial.xc": 0.95 * xj,
+            "initial.yc": 0.95 * yj - W / base.stiffness,
+        }
+    )
     s = run(p, BearingModel.CAVITATED, dt=1e-4, duration=20.0, stride=100)
     assert s.error is None
     xe, ye = s.column("xj")[-1], s.column("yj")[-1]
@@ -62,10 +75,20 @@ def test_disc_on_nearly_rigid_bearings_vibrates_at_sqrt_k_over_m():
     # Simulation 2's disc: sqrt(k/m)/(2 pi) = sqrt(4e6/1.5)/(2 pi) = 259.9 Hz (paper Sec. 3.2).
     # A very viscous film at standstill pins the journal, so the disc is a free
     # undamped oscillator; the film compliance shifts f by ~1e-6 relative.
-    p = resolve_run(2, "uncavitated", {
-        "viscosity": 1e3, "speed": 0.0, "unbalance": 0.0, "gravity": 0.0,
-        "initial.xc": 1e-5, "initial.yc": 0.0, "initial.xj": 1e-9, "initial.yj": 0.0,
-    }).params
+    p = resolve_run(
+        2,
+        "uncavitated",
+        {
+            "viscosity": 1e3,
+            "speed": 0.0,
+            "unbalance": 0.0,
+            "gravity": 0.0,
+            "initial.xc": 1e-5,
+            "initial.yc": 0.0,
+            "initial.xj": 1e-9,
+            "initial.yj": 0.0,
+        },
+    ).params
     s = run(p, BearingModel.UNCAVITATED, dt=1e-5, duration=0.5, stride=1)
     assert s.error is None
     f = zero_crossing_frequency(s.t, s.column("xc"))
@@ -81,8 +104,10 @@ def test_rk4_is_fourth_order():
     # all four positions, each scaled by its own range.
     cfg = resolve_run(1, "uncavitated", {})
     T, dt = 0.05, 2e-4
+
     def traj(h, stride):
         return run(cfg.params, cfg.bearing, h, T, stride=stride).state[:, [0, 2, 4, 5]]
+
     ref = traj(dt / 16, 16)
     scale = np.ptp(ref, axis=0)
     err = lambda a: np.sqrt(np.mean(((a - ref) / scale) ** 2))

@@ -19,10 +19,23 @@ def test_record_then_replay_into_the_analyzer(ros_node, tmp_path, cli):
     out = tmp_path / "bag"
     rec = NodeProcess("recorder", "-p", f"output:={out}", "-r", f"__ns:={ns}")
     an = NodeProcess("analyzer", "-p", "case:=2", "-r", f"__ns:={ns}")
-    sim = NodeProcess("simulator", "-p", "case:=2", "-p", "time_scale:=4.0", "-p", "duration:=6.0",
-                      "-p", "wait_for_subscribers:=2", "-r", f"__ns:={ns}")
+    sim = NodeProcess(
+        "simulator",
+        "-p",
+        "case:=2",
+        "-p",
+        "time_scale:=4.0",
+        "-p",
+        "duration:=6.0",
+        "-p",
+        "wait_for_subscribers:=2",
+        "-r",
+        f"__ns:={ns}",
+    )
     live_states = []
-    live_sub = ros_node.create_subscription(String, f"{ns}/analysis/journal/state", live_states.append, 1000)
+    live_sub = ros_node.create_subscription(
+        String, f"{ns}/analysis/journal/state", live_states.append, 1000
+    )
     try:
         assert sim.wait(90) == 0, sim.stderr
         # on a loaded machine the analyzer may still be working through its queue: let it finish
@@ -37,12 +50,23 @@ def test_record_then_replay_into_the_analyzer(ros_node, tmp_path, cli):
     assert "Traceback" not in rec.stderr
     info = bag.info(out)
     blocks = {p: info["topics"][f"{ns}/probes/{p}"]["count"] for p in ("disc", "journal")}
-    assert blocks == {"disc": 120, "journal": 120}  # 6 s x 20 blocks/s: every block the simulator sent
+    assert blocks == {
+        "disc": 120,
+        "journal": 120,
+    }  # 6 s x 20 blocks/s: every block the simulator sent
     for p in ("disc", "journal"):
         s = info["probe_streams"][f"{ns}/probes/{p}"]
-        assert s["from_s"] == 0.0 and s["gaps"] == [] and s["duplicates"] == 0 and s["samples"] == 60000
+        assert (
+            s["from_s"] == 0.0
+            and s["gaps"] == []
+            and s["duplicates"] == 0
+            and s["samples"] == 60000
+        )
     # /clock is not part of the wait_for_subscribers handshake: its first ticks may precede the match
-    assert info["topics"]["/diagnostics"]["count"] > 0 and 100 < info["topics"]["/clock"]["count"] <= 120
+    assert (
+        info["topics"]["/diagnostics"]["count"] > 0
+        and 100 < info["topics"]["/clock"]["count"] <= 120
+    )
     # an independent reader agrees, message by message
     n = {}
     with AnyReader([out]) as r:
@@ -50,7 +74,10 @@ def test_record_then_replay_into_the_analyzer(ros_node, tmp_path, cli):
             r.deserialize(raw, con.msgtype)
             n[con.topic] = n.get(con.topic, 0) + 1
     assert n == {k: v["count"] for k, v in info["topics"].items()}
-    live = [deserialize_message(m.data, String).data for m in bag.iter_messages(out, [f"{ns}/analysis/journal/state"])]
+    live = [
+        deserialize_message(m.data, String).data
+        for m in bag.iter_messages(out, [f"{ns}/analysis/journal/state"])
+    ]
     assert live[-1] == "oil_whirl"
     # offline analysis of the bag (natural frequency from the recorded simulator diagnostics)
     r = cli("analyze", str(out), "--summary", "--update-rate", "10")
@@ -63,8 +90,17 @@ def test_record_then_replay_into_the_analyzer(ros_node, tmp_path, cli):
     states = []
     sub = ros_node.create_subscription(String, f"{ns}/analysis/journal/state", states.append, 1000)
     an2 = NodeProcess("analyzer", "-p", "case:=2", "-r", f"__ns:={ns}")
-    play = NodeProcess("player", "-p", f"bag:={out}", "-p", "rate:=2.0", "-p", "delay:=3.0",
-                       "-p", f"topics:=[{ns}/probes/disc,{ns}/probes/journal]")
+    play = NodeProcess(
+        "player",
+        "-p",
+        f"bag:={out}",
+        "-p",
+        "rate:=2.0",
+        "-p",
+        "delay:=3.0",
+        "-p",
+        f"topics:=[{ns}/probes/disc,{ns}/probes/journal]",
+    )
     try:
         assert spin_until(ros_node, lambda: play.proc.poll() is not None, 60)
         assert play.wait(10) == 0, play.stderr
@@ -83,10 +119,28 @@ def test_record_then_replay_into_the_analyzer(ros_node, tmp_path, cli):
 def test_sigkill_leaves_a_readable_bag_and_repair_completes_it(ros_node, tmp_path, cli):
     ns = f"/killtest{int(time.time() * 1000) % 100000}"
     out = tmp_path / "bag"
-    rec = NodeProcess("recorder", "-p", f"output:={out}", "-p", "chunk_size:=65536",
-                      "-p", f"topics:=[probes/*]", "-r", f"__ns:={ns}")
-    sim = NodeProcess("simulator", "-p", "case:=2", "-p", "time_scale:=2.0", "-p", "wait_for_subscribers:=1",
-                      "-r", f"__ns:={ns}")
+    rec = NodeProcess(
+        "recorder",
+        "-p",
+        f"output:={out}",
+        "-p",
+        "chunk_size:=65536",
+        "-p",
+        f"topics:=[probes/*]",
+        "-r",
+        f"__ns:={ns}",
+    )
+    sim = NodeProcess(
+        "simulator",
+        "-p",
+        "case:=2",
+        "-p",
+        "time_scale:=2.0",
+        "-p",
+        "wait_for_subscribers:=1",
+        "-r",
+        f"__ns:={ns}",
+    )
     try:
         time.sleep(6.0)
         rec.stop(signal.SIGKILL)
@@ -106,7 +160,9 @@ def test_sigkill_leaves_a_readable_bag_and_repair_completes_it(ros_node, tmp_pat
     assert r.returncode == 0, r.stderr
     with AnyReader([tmp_path / "fixed"]) as rd:
         assert sum(1 for c, _, _ in rd.messages() if c.topic == f"{ns}/probes/disc") == n
-    assert verify_bag(tmp_path / "fixed") == []  # index, statistics and metadata.yaml match the bytes
+    assert (
+        verify_bag(tmp_path / "fixed") == []
+    )  # index, statistics and metadata.yaml match the bytes
 
 
 def test_recorder_refuses_a_non_empty_output(tmp_path):

@@ -83,14 +83,16 @@ REAL_V8_FACTS = {
     "records": [("rosbag2", ["serialized_metadata"]), ("rosbag2", ["serialized_metadata"])],
     "channel_metadata": {
         "offered_qos_profiles": "- history: 3\n  depth: 0\n  reliability: 1\n  durability: 2\n  deadline:\n"
-                                "    sec: 9223372036\n    nsec: 854775807\n  lifespan:\n    sec: 9223372036\n"
-                                "    nsec: 854775807\n  liveliness: 1\n  liveliness_lease_duration:\n"
-                                "    sec: 9223372036\n    nsec: 854775807\n  avoid_ros_namespace_conventions: false",
+        "    sec: 9223372036\n    nsec: 854775807\n  lifespan:\n    sec: 9223372036\n"
+        "    nsec: 854775807\n  liveliness: 1\n  liveliness_lease_duration:\n"
+        "    sec: 9223372036\n    nsec: 854775807\n  avoid_ros_namespace_conventions: false",
         "topic_type_hash": "RIHS01_eee55533636293ac7c94c62432eedb5777eb849847d2a17b4dcead8c4a20ab32",
     },
 }
 
-QOS_PATH = "rosbag2_bagfile_information.topics_with_message_count[0].topic_metadata.offered_qos_profiles"
+QOS_PATH = (
+    "rosbag2_bagfile_information.topics_with_message_count[0].topic_metadata.offered_qos_profiles"
+)
 
 
 # -- helpers ---------------------------------------------------------------------------------------
@@ -107,8 +109,9 @@ def real_v9() -> dict:
 
 def real_qos_entry() -> dict:
     """The first offered QoS profile of the real v9 metadata.yaml (as yaml.safe_load reads it)."""
-    return real_v9()["rosbag2_bagfile_information"]["topics_with_message_count"][0]["topic_metadata"][
-        "offered_qos_profiles"][0]
+    return real_v9()["rosbag2_bagfile_information"]["topics_with_message_count"][0][
+        "topic_metadata"
+    ]["offered_qos_profiles"][0]
 
 
 def shape_diffs(ours, ref, path: str = "") -> list[str]:
@@ -118,8 +121,10 @@ def shape_diffs(ours, ref, path: str = "") -> list[str]:
     ``custom_data``: rosbag2 writes ``~`` when empty, else a map of strings -- both accepted.
     """
     if path.endswith("custom_data"):
-        ok = ours is None or (isinstance(ours, dict) and all(isinstance(k, str) and isinstance(v, str)
-                                                            for k, v in ours.items()))
+        ok = ours is None or (
+            isinstance(ours, dict)
+            and all(isinstance(k, str) and isinstance(v, str) for k, v in ours.items())
+        )
         return [] if ok else [f"{path}: {ours!r} is neither ~ nor a map of strings"]
     if isinstance(ref, dict):
         if not isinstance(ours, dict):
@@ -140,7 +145,9 @@ def shape_diffs(ours, ref, path: str = "") -> list[str]:
                 out += shape_diffs(item, ref[0], f"{path}[{i}]")
         return out
     if type(ours) is not type(ref):
-        return [f"{path}: {type(ours).__name__} {ours!r} where rosbag2 writes {type(ref).__name__} {ref!r}"]
+        return [
+            f"{path}: {type(ours).__name__} {ours!r} where rosbag2 writes {type(ref).__name__} {ref!r}"
+        ]
     return []
 
 
@@ -156,7 +163,11 @@ def our_bag(tmp_path_factory):
     with BagWriter(d, "zstd") as w:
         w.add_topic(TopicInfo("/x", "std_msgs/msg/String", (qos_dict(),)))
         for k in range(3):
-            w.write("/x", serialize_message(String(data=f"hi {k}")), 1_700_000_000_000_000_000 + k * 10_000_000)
+            w.write(
+                "/x",
+                serialize_message(String(data=f"hi {k}")),
+                1_700_000_000_000_000_000 + k * 10_000_000,
+            )
     return d
 
 
@@ -199,7 +210,9 @@ def _qos_as_string(meta_text: str) -> str:
     doc = yaml.safe_load(meta_text)
     for t in doc["rosbag2_bagfile_information"]["topics_with_message_count"]:
         tm = t["topic_metadata"]
-        tm["offered_qos_profiles"] = yaml.safe_dump(tm["offered_qos_profiles"], sort_keys=False).strip()
+        tm["offered_qos_profiles"] = yaml.safe_dump(
+            tm["offered_qos_profiles"], sort_keys=False
+        ).strip()
     return yaml.safe_dump(doc, sort_keys=False)
 
 
@@ -273,40 +286,95 @@ def test_minimal_v9_decodes():
     assert m["files"][0]["duration"] == 5 and m["custom_data"] == {} and m["ros_distro"] == "jazzy"
 
 
-@pytest.mark.parametrize("old,new,field,kind", [
-    ("  ros_distro: jazzy\n", "", "rosbag2_bagfile_information.ros_distro", "InvalidNode"),
-    ("  custom_data: ~\n", "", "rosbag2_bagfile_information.custom_data", "InvalidNode"),
-    ("    nanoseconds: 5\n", "    nanoseconds: -5\n", "rosbag2_bagfile_information.duration.nanoseconds",
-     "BadConversion"),
-    ("  message_count: 1\n", "  message_count: 1.0\n", "rosbag2_bagfile_information.message_count", "BadConversion"),
-    ("  version: 9\n", "  version: nine\n", "rosbag2_bagfile_information.version", "BadConversion"),
-    ("        type_description_hash: RIHS01_x\n", "", QOS_PATH.replace("offered_qos_profiles", "type_description_hash"),
-     "InvalidNode"),
-    ("        name: /x\n", "        name: [/x]\n", QOS_PATH.replace("offered_qos_profiles", "name"), "BadConversion"),
-    ("            depth: 10\n", "", QOS_PATH + "[0].depth", "InvalidNode"),
-    ("            avoid_ros_namespace_conventions: false\n", "            avoid_ros_namespace_conventions: 0\n",
-     QOS_PATH + "[0].avoid_ros_namespace_conventions", "BadConversion"),
-    ("              sec: 9223372036\n", "              sec: -1\n", QOS_PATH + "[0].deadline.sec", "BadConversion"),
-    ("  relative_file_paths:\n    - b_0.mcap\n", "  relative_file_paths: b_0.mcap\n",
-     "rosbag2_bagfile_information.relative_file_paths", "BadConversion"),
-    ("  topics_with_message_count:\n", "  topics_with_message_count: ~\n  x:\n",
-     "rosbag2_bagfile_information.topics_with_message_count", "BadConversion"),
-])
+@pytest.mark.parametrize(
+    "old,new,field,kind",
+    [
+        ("  ros_distro: jazzy\n", "", "rosbag2_bagfile_information.ros_distro", "InvalidNode"),
+        ("  custom_data: ~\n", "", "rosbag2_bagfile_information.custom_data", "InvalidNode"),
+        (
+            "    nanoseconds: 5\n",
+            "    nanoseconds: -5\n",
+            "rosbag2_bagfile_information.duration.nanoseconds",
+            "BadConversion",
+        ),
+        (
+            "  message_count: 1\n",
+            "  message_count: 1.0\n",
+            "rosbag2_bagfile_information.message_count",
+            "BadConversion",
+        ),
+        (
+            "  version: 9\n",
+            "  version: nine\n",
+            "rosbag2_bagfile_information.version",
+            "BadConversion",
+        ),
+        (
+            "        type_description_hash: RIHS01_x\n",
+            "",
+            QOS_PATH.replace("offered_qos_profiles", "type_description_hash"),
+            "InvalidNode",
+        ),
+        (
+            "        name: /x\n",
+            "        name: [/x]\n",
+            QOS_PATH.replace("offered_qos_profiles", "name"),
+            "BadConversion",
+        ),
+        ("            depth: 10\n", "", QOS_PATH + "[0].depth", "InvalidNode"),
+        (
+            "            avoid_ros_namespace_conventions: false\n",
+            "            avoid_ros_namespace_conventions: 0\n",
+            QOS_PATH + "[0].avoid_ros_namespace_conventions",
+            "BadConversion",
+        ),
+        (
+            "              sec: 9223372036\n",
+            "              sec: -1\n",
+            QOS_PATH + "[0].deadline.sec",
+            "BadConversion",
+        ),
+        (
+            "  relative_file_paths:\n    - b_0.mcap\n",
+            "  relative_file_paths: b_0.mcap\n",
+            "rosbag2_bagfile_information.relative_file_paths",
+            "BadConversion",
+        ),
+        (
+            "  topics_with_message_count:\n",
+            "  topics_with_message_count: ~\n  x:\n",
+            "rosbag2_bagfile_information.topics_with_message_count",
+            "BadConversion",
+        ),
+    ],
+)
 def test_minimal_v9_rejections(old, new, field, kind):
     with pytest.raises(Rosbag2DecodeError) as exc:
         R.decode_metadata_yaml(_edit(old, new))
     assert (exc.value.field, exc.value.kind) == (field, kind), str(exc.value)
 
 
-@pytest.mark.parametrize("old,new", [
-    ("  message_count: 1\n", '  message_count: "1"\n'),           # yaml-cpp scalars are untyped text
-    ("            depth: 10\n", "            depth: 0x0A\n"),     # istream base detection
-    ("          - history: keep_last\n            depth: 10\n", "          - history: unknown\n"),  # depth unread
-    ("            reliability: reliable\n", "            reliability: Reliable\n"),  # -> unknown, no error
-    ("            avoid_ros_namespace_conventions: false\n", "            avoid_ros_namespace_conventions: No\n"),
-    ("  custom_data: ~\n", "  custom_data: {a: b, n: 1}\n"),
-    ("  ros_distro: jazzy\n", "  ros_distro: ~\n"),                # as<std::string> of Null is "null"
-])
+@pytest.mark.parametrize(
+    "old,new",
+    [
+        ("  message_count: 1\n", '  message_count: "1"\n'),  # yaml-cpp scalars are untyped text
+        ("            depth: 10\n", "            depth: 0x0A\n"),  # istream base detection
+        (
+            "          - history: keep_last\n            depth: 10\n",
+            "          - history: unknown\n",
+        ),  # depth unread
+        (
+            "            reliability: reliable\n",
+            "            reliability: Reliable\n",
+        ),  # -> unknown, no error
+        (
+            "            avoid_ros_namespace_conventions: false\n",
+            "            avoid_ros_namespace_conventions: No\n",
+        ),
+        ("  custom_data: ~\n", "  custom_data: {a: b, n: 1}\n"),
+        ("  ros_distro: jazzy\n", "  ros_distro: ~\n"),  # as<std::string> of Null is "null"
+    ],
+)
 def test_minimal_v9_accepted_variants(old, new):
     R.decode_metadata_yaml(_edit(old, new))
 
@@ -324,46 +392,72 @@ def test_version_gates():
     tm["offered_qos_profiles"] = yaml.safe_dump(seq, sort_keys=False)
     del info["ros_distro"]  # from version 8
     m = R.decode_metadata_yaml(dump())
-    assert m["ros_distro"] == "" and m["topics_with_message_count"][0]["topic_metadata"]["offered_qos_profiles"]
+    assert (
+        m["ros_distro"] == ""
+        and m["topics_with_message_count"][0]["topic_metadata"]["offered_qos_profiles"]
+    )
     info["version"] = 6
     del tm["type_description_hash"]  # from version 7
-    assert R.decode_metadata_yaml(dump())["topics_with_message_count"][0]["topic_metadata"][
-        "type_description_hash"] == ""
+    assert (
+        R.decode_metadata_yaml(dump())["topics_with_message_count"][0]["topic_metadata"][
+            "type_description_hash"
+        ]
+        == ""
+    )
     info["version"] = 4
     del info["custom_data"], info["files"]  # from versions 6 and 5
     assert R.decode_metadata_yaml(dump())["files"] == []
     info["version"] = 3
     tm["offered_qos_profiles"] = [1, 2]  # not read before version 4
-    assert R.decode_metadata_yaml(dump())["topics_with_message_count"][0]["topic_metadata"][
-        "offered_qos_profiles"] == []
+    assert (
+        R.decode_metadata_yaml(dump())["topics_with_message_count"][0]["topic_metadata"][
+            "offered_qos_profiles"
+        ]
+        == []
+    )
 
 
 def test_qos_rules():
     inf = {"sec": 9223372036, "nsec": 854775807}
-    q = R.decode_qos("{history: 1, depth: 5, reliability: 2, durability: 1, liveliness: 1, "
-                     "deadline: {sec: 2147483647, nsec: 4294967295}, lifespan: {sec: 0, nsec: 0}, "
-                     "liveliness_lease_duration: {sec: 2147483647, nsec: 2147483647}, "
-                     "avoid_ros_namespace_conventions: false}")
+    q = R.decode_qos(
+        "{history: 1, depth: 5, reliability: 2, durability: 1, liveliness: 1, "
+        "deadline: {sec: 2147483647, nsec: 4294967295}, lifespan: {sec: 0, nsec: 0}, "
+        "liveliness_lease_duration: {sec: 2147483647, nsec: 2147483647}, "
+        "avoid_ros_namespace_conventions: false}"
+    )
     assert q["format"] == 8 and (q["history"], q["depth"], q["reliability"], q["durability"]) == (
-        "keep_last", 5, "best_effort", "transient_local")
-    assert q["deadline"] == inf and q["liveliness_lease_duration"] == inf  # Foxy infinities translated
+        "keep_last",
+        5,
+        "best_effort",
+        "transient_local",
+    )
+    assert (
+        q["deadline"] == inf and q["liveliness_lease_duration"] == inf
+    )  # Foxy infinities translated
     assert q["lifespan"] == {"sec": 0, "nsec": 0}
     assert R.to_rclcpp_qos_vector("") == []
     with pytest.raises(Rosbag2DecodeError, match="BadConversion"):
         R.to_rclcpp_qos_vector("history: keep_last")  # a map, not a sequence of maps
     with pytest.raises(Rosbag2DecodeError, match="reliability.*BadConversion"):
-        R.decode_qos("{history: 1, depth: 1, reliability: reliable}")  # integer history: integer policies
-    assert R.qos_warnings(R.decode_qos(
-        "{history: keep_all, reliability: x, durability: volatile, liveliness: automatic, deadline: {sec: 0, nsec: 0},"
-        " lifespan: {sec: 0, nsec: 0}, liveliness_lease_duration: {sec: 0, nsec: 0},"
-        " avoid_ros_namespace_conventions: true}")) == ["reliability: 'unknown'"]
+        R.decode_qos(
+            "{history: 1, depth: 1, reliability: reliable}"
+        )  # integer history: integer policies
+    assert R.qos_warnings(
+        R.decode_qos(
+            "{history: keep_all, reliability: x, durability: volatile, liveliness: automatic, deadline: {sec: 0, nsec: 0},"
+            " lifespan: {sec: 0, nsec: 0}, liveliness_lease_duration: {sec: 0, nsec: 0},"
+            " avoid_ros_namespace_conventions: true}"
+        )
+    ) == ["reliability: 'unknown'"]
 
 
 # == 2. our writer's bag, decoded as rosbag2 decodes it ================================================
 def test_our_metadata_yaml_decodes(our_bag):
     """``ros2 bag info <dir>`` / ``ros2 bag play <dir>``: MetadataIo::read_metadata."""
     m = R.decode_metadata_yaml((our_bag / "metadata.yaml").read_text())
-    assert m["version"] == 9 and m["message_count"] == 3 and m["relative_file_paths"] == ["b_0.mcap"]
+    assert (
+        m["version"] == 9 and m["message_count"] == 3 and m["relative_file_paths"] == ["b_0.mcap"]
+    )
     (t,) = m["topics_with_message_count"]
     assert t["message_count"] == 3 and t["topic_metadata"]["name"] == "/x"
     (q,) = t["topic_metadata"]["offered_qos_profiles"]
@@ -380,7 +474,9 @@ def test_our_mcap_record_decodes(our_bag):
         m = R.decode_serialized_metadata(r.metadata["serialized_metadata"])
         assert m["version"] == 9
     full = R.read_mcap_metadata(str(our_mcap(our_bag)))
-    assert full["message_count"] == 3 and full["topics_with_message_count"][0]["message_count"] == 3
+    assert (
+        full["message_count"] == 3 and full["topics_with_message_count"][0]["message_count"] == 3
+    )
 
 
 def test_our_channel_metadata_decodes(our_bag):
@@ -457,4 +553,6 @@ def test_metadata_record_matches_rosbag2(our_bag):
     assert records
     for r in records:
         assert set(r.metadata) == real_keys == {"serialized_metadata"}
-        assert "rosbag2_bagfile_information" not in yaml.safe_load(r.metadata["serialized_metadata"])
+        assert "rosbag2_bagfile_information" not in yaml.safe_load(
+            r.metadata["serialized_metadata"]
+        )

@@ -29,14 +29,44 @@ class Collector:
 
     def __init__(self, node, ns: str, reliable_depth: int = 1000):
         self.node = node
-        self.msgs = {"disc": [], "journal": [], "disc_be": [], "journal_be": [], "shaft": [], "diag": [], "clock": []}
+        self.msgs = {
+            "disc": [],
+            "journal": [],
+            "disc_be": [],
+            "journal_be": [],
+            "shaft": [],
+            "diag": [],
+            "clock": [],
+        }
         self.subs = [
-            node.create_subscription(PointCloud2, f"{ns}/probes/disc", self.msgs["disc"].append, QoSProfile(depth=reliable_depth)),
-            node.create_subscription(PointCloud2, f"{ns}/probes/journal", self.msgs["journal"].append, QoSProfile(depth=reliable_depth)),
-            node.create_subscription(PointCloud2, f"{ns}/probes/disc", self.msgs["disc_be"].append, qos_profile_sensor_data),
-            node.create_subscription(PointCloud2, f"{ns}/probes/journal", self.msgs["journal_be"].append, qos_profile_sensor_data),
+            node.create_subscription(
+                PointCloud2,
+                f"{ns}/probes/disc",
+                self.msgs["disc"].append,
+                QoSProfile(depth=reliable_depth),
+            ),
+            node.create_subscription(
+                PointCloud2,
+                f"{ns}/probes/journal",
+                self.msgs["journal"].append,
+                QoSProfile(depth=reliable_depth),
+            ),
+            node.create_subscription(
+                PointCloud2,
+                f"{ns}/probes/disc",
+                self.msgs["disc_be"].append,
+                qos_profile_sensor_data,
+            ),
+            node.create_subscription(
+                PointCloud2,
+                f"{ns}/probes/journal",
+                self.msgs["journal_be"].append,
+                qos_profile_sensor_data,
+            ),
             node.create_subscription(JointState, f"{ns}/shaft", self.msgs["shaft"].append, 100),
-            node.create_subscription(DiagnosticArray, "/diagnostics", self.msgs["diag"].append, 100),
+            node.create_subscription(
+                DiagnosticArray, "/diagnostics", self.msgs["diag"].append, 100
+            ),
             node.create_subscription(Clock, "/clock", self.msgs["clock"].append, 100),
         ]
 
@@ -70,8 +100,12 @@ def test_stream_layout_rate_continuity_and_qos(ros_node):
     ns = fresh_ns()
     col = Collector(ros_node, ns)
     # both subscriptions per topic matched before the first block, so t = 0 arrives too
-    with NodeProcess("simulator", "-p", "case:=2", "-p", "wait_for_subscribers:=2", "-r", f"__ns:={ns}") as proc:
-        assert spin_until(ros_node, lambda: len(col.msgs["disc"]) >= 1, 30), proc.stop() or proc.stderr
+    with NodeProcess(
+        "simulator", "-p", "case:=2", "-p", "wait_for_subscribers:=2", "-r", f"__ns:={ns}"
+    ) as proc:
+        assert spin_until(ros_node, lambda: len(col.msgs["disc"]) >= 1, 30), (
+            proc.stop() or proc.stderr
+        )
         n0, t0 = len(col.msgs["disc"]), time.monotonic()
         spin_until(ros_node, lambda: False, 3.0)
         rate = (len(col.msgs["disc"]) - n0) / (time.monotonic() - t0)
@@ -82,10 +116,19 @@ def test_stream_layout_rate_continuity_and_qos(ros_node):
     assert rate == pytest.approx(20.0, rel=0.15)
     msgs = col.msgs["disc"]
     m = msgs[0]
-    assert m.height == 1 and m.width == 500 and m.point_step == 32 and not m.is_bigendian and m.is_dense
+    assert (
+        m.height == 1
+        and m.width == 500
+        and m.point_step == 32
+        and not m.is_bigendian
+        and m.is_dense
+    )
     assert [(f.name, f.offset, f.datatype, f.count) for f in m.fields] == [
-        ("t", 0, PointField.FLOAT64, 1), ("x", 8, PointField.FLOAT64, 1),
-        ("y", 16, PointField.FLOAT64, 1), ("phase", 24, PointField.FLOAT64, 1)]
+        ("t", 0, PointField.FLOAT64, 1),
+        ("x", 8, PointField.FLOAT64, 1),
+        ("y", 16, PointField.FLOAT64, 1),
+        ("phase", 24, PointField.FLOAT64, 1),
+    ]
     assert m.header.frame_id.endswith("disc_probes")
     blocks = [block_from_msg(x) for x in msgs]
     # every sample exactly once: stamps advance by 500 samples of 1e-4 s, t = k * 1e-4 s
@@ -114,15 +157,44 @@ def test_stream_layout_rate_continuity_and_qos(ros_node):
 def test_samples_equal_the_offline_command_line(ros_node, cli, tmp_path):
     ns = fresh_ns()
     col = Collector(ros_node, ns)
-    with NodeProcess("simulator", "-p", "case:=2", "-p", "bearing:=cavitated", "-p", "dt:=0.0001",
-                     "-p", "time_scale:=0.0", "-p", "duration:=1.0", "-p", "wait_for_subscribers:=2",
-                     "-r", f"__ns:={ns}") as proc:
-        assert spin_until(ros_node, lambda: len(col.msgs["disc"]) >= 20 and len(col.msgs["journal"]) >= 20, 60), proc.stderr
+    with NodeProcess(
+        "simulator",
+        "-p",
+        "case:=2",
+        "-p",
+        "bearing:=cavitated",
+        "-p",
+        "dt:=0.0001",
+        "-p",
+        "time_scale:=0.0",
+        "-p",
+        "duration:=1.0",
+        "-p",
+        "wait_for_subscribers:=2",
+        "-r",
+        f"__ns:={ns}",
+    ) as proc:
+        assert spin_until(
+            ros_node, lambda: len(col.msgs["disc"]) >= 20 and len(col.msgs["journal"]) >= 20, 60
+        ), proc.stderr
         assert proc.wait(30) == 0  # exits by itself after `duration`
     col.close()
     out = tmp_path / "ref.npz"
-    r = cli("simulate", "--case", "2", "--bearing", "cavitated", "--dt", "1e-4", "--duration", "1.0",
-            "--sample-rate", "10000", "--out", str(out))
+    r = cli(
+        "simulate",
+        "--case",
+        "2",
+        "--bearing",
+        "cavitated",
+        "--dt",
+        "1e-4",
+        "--duration",
+        "1.0",
+        "--sample-rate",
+        "10000",
+        "--out",
+        str(out),
+    )
     assert r.returncode == 0, r.stderr
     ref, _ = read_samples(out)
     for plane, (cx, cy) in (("disc", ("xc", "yc")), ("journal", ("xj", "yj"))):
@@ -131,7 +203,9 @@ def test_samples_equal_the_offline_command_line(ros_node, cli, tmp_path):
         px = np.concatenate([b.x for b in blocks])
         py = np.concatenate([b.y for b in blocks])
         assert len(t) == 10000  # 1 s at 10 kHz: t = 0 ... 0.9999 s
-        x, y = probes_to_xy(px, py, 45.0, -45.0)  # the default pair, 45 deg either side of vertical
+        x, y = probes_to_xy(
+            px, py, 45.0, -45.0
+        )  # the default pair, 45 deg either side of vertical
         assert np.allclose(t, ref["t"][:10000], rtol=0, atol=1e-9)
         scale = np.max(np.abs(ref[cx]))
         assert np.max(np.abs(x - ref[cx][:10000])) < 1e-12 * scale
@@ -150,7 +224,9 @@ def set_params(node, ns, *params):
 def test_runtime_speed_ramp_and_refusals(ros_node):
     ns = fresh_ns()
     col = Collector(ros_node, ns)
-    with NodeProcess("simulator", "-p", "case:=2", "-p", "time_scale:=1.0", "-r", f"__ns:={ns}") as proc:
+    with NodeProcess(
+        "simulator", "-p", "case:=2", "-p", "time_scale:=1.0", "-r", f"__ns:={ns}"
+    ) as proc:
         assert spin_until(ros_node, lambda: len(col.msgs["shaft"]) >= 2, 30), proc.stderr
         # refused: negative speed, read-only structure, bad probe noise; node keeps running
         bad = set_params(ros_node, ns, param("speed", -5.0))
@@ -162,7 +238,9 @@ def test_runtime_speed_ramp_and_refusals(ros_node):
         # ramp 100 -> 110 Hz at 20 Hz/s: 0.5 s of simulated time
         ok = set_params(ros_node, ns, param("speed_ramp_rate", 20.0), param("speed", 110.0))
         assert all(r.successful for r in ok)
-        spin_until(ros_node, lambda: col.msgs["shaft"][-1].velocity[0] >= 2 * math.pi * 110 - 1e-6, 10)
+        spin_until(
+            ros_node, lambda: col.msgs["shaft"][-1].velocity[0] >= 2 * math.pi * 110 - 1e-6, 10
+        )
         spin_until(ros_node, lambda: False, 0.5)
         assert proc.proc.poll() is None
     col.close()
@@ -177,15 +255,18 @@ def test_runtime_speed_ramp_and_refusals(ros_node):
     assert np.all(np.diff(hz) >= -1e-9)
 
 
-@pytest.mark.parametrize("args,field", [
-    (["-p", "mass:=-1.0"], "mass"),
-    (["-p", "case:=9"], "case"),
-    (["-p", "bearing:=half"], "bearing"),
-    (["-p", "publish_rate:=7.0"], "publish_rate"),
-    (["-p", "sample_rate:=3000.0"], "sample_rate"),
-    (["-p", "initial.yj:=-1.0e-4"], "eccentricity"),
-    (["-p", "time_scale:=-1.0"], "time_scale"),
-])
+@pytest.mark.parametrize(
+    "args,field",
+    [
+        (["-p", "mass:=-1.0"], "mass"),
+        (["-p", "case:=9"], "case"),
+        (["-p", "bearing:=half"], "bearing"),
+        (["-p", "publish_rate:=7.0"], "publish_rate"),
+        (["-p", "sample_rate:=3000.0"], "sample_rate"),
+        (["-p", "initial.yj:=-1.0e-4"], "eccentricity"),
+        (["-p", "time_scale:=-1.0"], "time_scale"),
+    ],
+)
 def test_bad_startup_parameter_exits_cleanly(args, field):
     proc = NodeProcess("simulator", *args)
     rc = proc.wait(60)
@@ -199,8 +280,21 @@ def test_wall_contact_gives_error_diagnostic_no_nan_and_reset_recovers(ros_node)
     # Simulation 2 cavitated at the Table's 1e-3 s step reaches the wall at ~0.6 s.
     ns = fresh_ns()
     col = Collector(ros_node, ns)
-    with NodeProcess("simulator", "-p", "case:=2", "-p", "bearing:=cavitated", "-p", "time_scale:=0.0",
-                     "-p", "publish_rate:=100.0", "-p", "wait_for_subscribers:=2", "-r", f"__ns:={ns}") as proc:
+    with NodeProcess(
+        "simulator",
+        "-p",
+        "case:=2",
+        "-p",
+        "bearing:=cavitated",
+        "-p",
+        "time_scale:=0.0",
+        "-p",
+        "publish_rate:=100.0",
+        "-p",
+        "wait_for_subscribers:=2",
+        "-r",
+        f"__ns:={ns}",
+    ) as proc:
         err = lambda: any(s.level == DiagnosticStatus.ERROR for s in col.diag_status())
         assert spin_until(ros_node, err, 60), proc.stderr
         spin_until(ros_node, lambda: False, 1.0)  # drain what is still in flight
@@ -238,7 +332,9 @@ def test_signal_ends_the_node_with_exit_code_0(ros_node, sig, scale):
     # time_scale 0 keeps the node busy publishing, so the signal lands mid-callback
     ns = fresh_ns()
     col = Collector(ros_node, ns)
-    proc = NodeProcess("simulator", "-p", "case:=1", "-p", f"time_scale:={scale}", "-r", f"__ns:={ns}")
+    proc = NodeProcess(
+        "simulator", "-p", "case:=1", "-p", f"time_scale:={scale}", "-r", f"__ns:={ns}"
+    )
     try:
         assert spin_until(ros_node, lambda: len(col.msgs["disc"]) >= 2, 30), proc.stderr
     finally:
@@ -252,13 +348,28 @@ def test_params_file_overrides_the_case(ros_node, tmp_path):
     # nested YAML as ROS writes it: initial.* and probe.* become dotted parameters
     # ("/**/simulator" matches the node in any namespace)
     pf = tmp_path / "rig.yaml"
-    pf.write_text("/**/simulator:\n  ros__parameters:\n    case: 3\n    speed: 20\n    initial:\n      yj: -2.0e-6\n"
-                  "    probe:\n      x_angle: 90.0\n      y_angle: 0.0\n")
+    pf.write_text(
+        "/**/simulator:\n  ros__parameters:\n    case: 3\n    speed: 20\n    initial:\n      yj: -2.0e-6\n"
+        "    probe:\n      x_angle: 90.0\n      y_angle: 0.0\n"
+    )
     ns = fresh_ns()
     col = Collector(ros_node, ns)
-    with NodeProcess("simulator", "--params-file", str(pf), "-p", "time_scale:=0.0", "-p", "duration:=0.5",
-                     "-p", "wait_for_subscribers:=2", "-r", f"__ns:={ns}") as proc:
-        assert spin_until(ros_node, lambda: len(col.msgs["journal"]) >= 1 and len(col.msgs["shaft"]) >= 1, 60), proc.stderr
+    with NodeProcess(
+        "simulator",
+        "--params-file",
+        str(pf),
+        "-p",
+        "time_scale:=0.0",
+        "-p",
+        "duration:=0.5",
+        "-p",
+        "wait_for_subscribers:=2",
+        "-r",
+        f"__ns:={ns}",
+    ) as proc:
+        assert spin_until(
+            ros_node, lambda: len(col.msgs["journal"]) >= 1 and len(col.msgs["shaft"]) >= 1, 60
+        ), proc.stderr
         proc.wait(30)
     col.close()
     b = block_from_msg(col.msgs["journal"][0])
@@ -268,7 +379,9 @@ def test_params_file_overrides_the_case(ros_node, tmp_path):
     assert len(b) == 1000 // 20  # case 3 uncavitated: dt 1e-3 s -> 1 kHz, 20 blocks/s
 
 
-@pytest.mark.parametrize("frame", ["", "a", "ab", "abc", "abcd", "rotor_sim/disc_probes", "rotor_sim/journal_probes"])
+@pytest.mark.parametrize(
+    "frame", ["", "a", "ab", "abc", "abcd", "rotor_sim/disc_probes", "rotor_sim/journal_probes"]
+)
 @pytest.mark.parametrize("n", [0, 1, 3, 500])
 def test_direct_block_serialization_is_what_rclpy_makes(frame, n):
     """blocks.serialize (what the simulator publishes) against rclpy's own serializer and deserializer."""
@@ -283,9 +396,14 @@ def test_direct_block_serialization_is_what_rclpy_makes(frame, n):
     ref = serialize_message(block_msg(b, frame))
     assert len(ours) == len(ref)
     got, want = deserialize_message(ours, PointCloud2), deserialize_message(ref, PointCloud2)
-    assert (got.header.stamp.sec, got.header.stamp.nanosec, got.header.frame_id) == (123, 456_789_012, frame)
+    assert (got.header.stamp.sec, got.header.stamp.nanosec, got.header.frame_id) == (
+        123,
+        456_789_012,
+        frame,
+    )
     for f in ("height", "width", "is_bigendian", "point_step", "row_step", "is_dense"):
         assert getattr(got, f) == getattr(want, f), f
-    assert [(f.name, f.offset, f.datatype, f.count) for f in got.fields] == \
-        [(f.name, f.offset, f.datatype, f.count) for f in want.fields]
+    assert [(f.name, f.offset, f.datatype, f.count) for f in got.fields] == [
+        (f.name, f.offset, f.datatype, f.count) for f in want.fields
+    ]
     assert bytes(got.data) == bytes(want.data)

@@ -29,13 +29,22 @@ from mcap_bytes import messages, verify_bag
 
 #: Each stop kind is repeated this many times (a rare race shows up within a few).
 REPEATS = int(os.environ.get("ROTOR_SIM_STOP_REPEATS", "3"))
-BAD_OUTPUT = ("Traceback", "KeyboardInterrupt", "publisher's context is invalid", "Segmentation", "core dumped")
+BAD_OUTPUT = (
+    "Traceback",
+    "KeyboardInterrupt",
+    "publisher's context is invalid",
+    "Segmentation",
+    "core dumped",
+)
 
 
 @pytest.fixture(scope="module")
 def cpu_load():
     """Two CPU-bound loops beside the test, as on a busy workstation."""
-    loops = [subprocess.Popen(["sh", "-c", "while :; do :; done"], start_new_session=True) for _ in range(2)]
+    loops = [
+        subprocess.Popen(["sh", "-c", "while :; do :; done"], start_new_session=True)
+        for _ in range(2)
+    ]
     yield
     for p in loops:
         os.killpg(p.pid, signal.SIGKILL)
@@ -48,7 +57,9 @@ class Run:
     def __init__(self, argv: list[str], log: Path) -> None:
         self.log = log
         self._fh = open(log, "w")
-        self.proc = subprocess.Popen(argv, stdout=self._fh, stderr=subprocess.STDOUT, start_new_session=True)
+        self.proc = subprocess.Popen(
+            argv, stdout=self._fh, stderr=subprocess.STDOUT, start_new_session=True
+        )
 
     @property
     def output(self) -> str:
@@ -57,8 +68,12 @@ class Run:
     def wait_for(self, text: str, timeout: float = 60.0) -> None:
         end = time.monotonic() + timeout
         while text not in self.output:
-            assert self.proc.poll() is None, f"exited {self.proc.returncode} before {text!r}:\n{self.output[-3000:]}"
-            assert time.monotonic() < end, f"no {text!r} within {timeout} s:\n{self.output[-3000:]}"
+            assert self.proc.poll() is None, (
+                f"exited {self.proc.returncode} before {text!r}:\n{self.output[-3000:]}"
+            )
+            assert time.monotonic() < end, (
+                f"no {text!r} within {timeout} s:\n{self.output[-3000:]}"
+            )
             time.sleep(0.1)
 
     def finish(self, timeout: float = 40.0) -> int:
@@ -73,7 +88,9 @@ class Run:
 
     def group_pids(self) -> list[int]:
         """Every process started under this run (the rig's children live in their own groups)."""
-        out = subprocess.run(["ps", "-e", "-o", "pid=,ppid="], capture_output=True, text=True).stdout
+        out = subprocess.run(
+            ["ps", "-e", "-o", "pid=,ppid="], capture_output=True, text=True
+        ).stdout
         children: dict[int, list[int]] = {}
         for line in out.splitlines():
             pid, ppid = map(int, line.split())
@@ -105,7 +122,9 @@ def check_bag(out: Path, *, complete_tail: bool = True) -> dict[str, int]:
         if topic not in last:
             assert start == 0, f"{topic} starts at {start} ns, not 0"
         else:
-            assert start == last[topic], f"{topic}: a gap or repeat at {start} ns (expected {last[topic]})"
+            assert start == last[topic], (
+                f"{topic}: a gap or repeat at {start} ns (expected {last[topic]})"
+            )
         last[topic] = start + m.width * 100_000  # 10 kHz samples
         blocks[topic] = blocks.get(topic, 0) + 1
     assert set(blocks) == {"/probes/disc", "/probes/journal"}, blocks
@@ -118,7 +137,10 @@ def check_bag(out: Path, *, complete_tail: bool = True) -> dict[str, int]:
 
 def start_rig(tmp_path: Path, k: int, argv_prefix: list[str] | None = None) -> tuple[Run, Path]:
     out = tmp_path / f"bag{k}"
-    run = Run([*(argv_prefix or []), ros2(), "run", "rotor_sim", "rig", "--out", str(out)], tmp_path / f"rig{k}.log")
+    run = Run(
+        [*(argv_prefix or []), ros2(), "run", "rotor_sim", "rig", "--out", str(out)],
+        tmp_path / f"rig{k}.log",
+    )
     return run, out
 
 
@@ -145,7 +167,9 @@ def test_ctrl_c_twice_to_the_foreground_group(cpu_load, tmp_path, k):
 @pytest.mark.parametrize("k", range(REPEATS))
 def test_timeout_signals_child_then_group(cpu_load, tmp_path, k):
     # --preserve-status: exit with the rig's own code (plain timeout(1) reports 124 for any timed-out command)
-    run, out = start_rig(tmp_path, k, ["timeout", "--preserve-status", "-s", "INT", str(12 + 0.4 * k)])
+    run, out = start_rig(
+        tmp_path, k, ["timeout", "--preserve-status", "-s", "INT", str(12 + 0.4 * k)]
+    )
     assert_clean(run, run.finish(60))
     check_bag(out)
 
@@ -160,7 +184,9 @@ def test_sigterm_from_a_service_manager(cpu_load, tmp_path, k):
         assert_clean(run, run.finish())
         check_bag(out)
     else:
-        for pid in run.group_pids():  # systemd KillMode=control-group: every process of the service
+        for (
+            pid
+        ) in run.group_pids():  # systemd KillMode=control-group: every process of the service
             try:
                 os.kill(pid, signal.SIGTERM)
             except ProcessLookupError:
@@ -171,11 +197,14 @@ def test_sigterm_from_a_service_manager(cpu_load, tmp_path, k):
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-@pytest.mark.parametrize("exe,args", [
-    ("simulator", ["-p", "time_scale:=1.0"]),
-    ("analyzer", []),
-    ("recorder", []),
-])
+@pytest.mark.parametrize(
+    "exe,args",
+    [
+        ("simulator", ["-p", "time_scale:=1.0"]),
+        ("analyzer", []),
+        ("recorder", []),
+    ],
+)
 def test_each_node_stops_cleanly_and_quickly(cpu_load, tmp_path, exe, args, sig):
     if exe == "recorder":
         args = ["-p", f"output:={tmp_path / 'rec'}"]

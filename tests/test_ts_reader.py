@@ -33,12 +33,21 @@ from rotor_sim.bag import BagWriter, TopicInfo, qos_dict
 
 TS_DIR = Path(__file__).resolve().parent / "ts_reader"
 SCRIPT = TS_DIR / "read_bag.mjs"
-PACKAGES = ("@mcap/core", "@mcap/nodejs", "@mcap/support", "@foxglove/rosmsg", "@foxglove/rosmsg2-serialization")
+PACKAGES = (
+    "@mcap/core",
+    "@mcap/nodejs",
+    "@mcap/support",
+    "@foxglove/rosmsg",
+    "@foxglove/rosmsg2-serialization",
+)
 
 T0 = 1_700_000_000_000_000_000  # log time of the first message, ns
 DT = 10_000_000  # 10 ms between steps
 STEPS = 40
-CLOUD_TOPICS = {"/rig/probes/disc": "rotor_sim/disc_probes", "/rig/probes/journal": "rotor_sim/journal_probes"}
+CLOUD_TOPICS = {
+    "/rig/probes/disc": "rotor_sim/disc_probes",
+    "/rig/probes/journal": "rotor_sim/journal_probes",
+}
 TOPICS = {
     **{t: "sensor_msgs/msg/PointCloud2" for t in CLOUD_TOPICS},
     "/joint_states": "sensor_msgs/msg/JointState",
@@ -55,23 +64,36 @@ def node():
     """Path of ``node``; FAILS (never skips) when the TypeScript reader is not installed."""
     exe = shutil.which("node")
     if exe is None:
-        pytest.fail("node is not on PATH: install Node.js >= 20 and run scripts/setup.sh "
-                    "(it runs 'npm ci' in tests/ts_reader)", pytrace=False)
+        pytest.fail(
+            "node is not on PATH: install Node.js >= 20 and run scripts/setup.sh "
+            "(it runs 'npm ci' in tests/ts_reader)",
+            pytrace=False,
+        )
     missing = [p for p in PACKAGES if not (TS_DIR / "node_modules" / p / "package.json").is_file()]
     if missing:
-        pytest.fail(f"{TS_DIR}/node_modules lacks {', '.join(missing)}: run scripts/setup.sh "
-                    f"(or 'npm ci' in {TS_DIR})", pytrace=False)
+        pytest.fail(
+            f"{TS_DIR}/node_modules lacks {', '.join(missing)}: run scripts/setup.sh "
+            f"(or 'npm ci' in {TS_DIR})",
+            pytrace=False,
+        )
     return exe
 
 
 def read_ts(node: str, mcap: Path, samples: int = 10_000) -> tuple[int, dict, str]:
     """Run read_bag.mjs on one file: (exit code, its JSON report, stderr)."""
-    p = subprocess.run([node, str(SCRIPT), str(mcap), "--samples", str(samples)], capture_output=True, text=True,
-                       timeout=300, cwd=TS_DIR)
+    p = subprocess.run(
+        [node, str(SCRIPT), str(mcap), "--samples", str(samples)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=TS_DIR,
+    )
     try:
         report = json.loads(p.stdout.strip().splitlines()[-1]) if p.stdout.strip() else {}
     except json.JSONDecodeError:
-        pytest.fail(f"read_bag.mjs printed no JSON (exit {p.returncode}):\n{p.stdout[-2000:]}\n{p.stderr[-4000:]}")
+        pytest.fail(
+            f"read_bag.mjs printed no JSON (exit {p.returncode}):\n{p.stdout[-2000:]}\n{p.stderr[-4000:]}"
+        )
     return p.returncode, report, p.stderr
 
 
@@ -95,39 +117,89 @@ def cloud(k: int, frame: str, stamp_ns: int) -> PointCloud2:
     pts = np.empty(n, dtype=[("t", "<f8"), ("x", "<f8"), ("y", "<f8"), ("phase", "<f8")])
     pts["t"], pts["x"], pts["y"] = t, np.sin(2 * np.pi * 50 * t) * 1e-5 * (k + 1), np.cos(t) * 1e-6
     pts["phase"] = np.mod(2 * np.pi * 100 * t, 2 * np.pi)
-    fields = [PointField(name=name, offset=8 * i, datatype=PointField.FLOAT64, count=1)
-              for i, name in enumerate(("t", "x", "y", "phase"))]
-    return PointCloud2(header=Header(stamp=stamp(stamp_ns), frame_id=frame), height=1, width=n, fields=fields,
-                       is_bigendian=False, point_step=32, row_step=32 * n, data=pts.tobytes(), is_dense=True)
+    fields = [
+        PointField(name=name, offset=8 * i, datatype=PointField.FLOAT64, count=1)
+        for i, name in enumerate(("t", "x", "y", "phase"))
+    ]
+    return PointCloud2(
+        header=Header(stamp=stamp(stamp_ns), frame_id=frame),
+        height=1,
+        width=n,
+        fields=fields,
+        is_bigendian=False,
+        point_step=32,
+        row_step=32 * n,
+        data=pts.tobytes(),
+        is_dense=True,
+    )
 
 
 def step_messages(k: int, ns: int) -> list[tuple[str, object]]:
     """(topic, message) of step k, every topic; not every topic publishes every step."""
-    out: list[tuple[str, object]] = [(topic, cloud(k, frame, ns)) for topic, frame in CLOUD_TOPICS.items()]
+    out: list[tuple[str, object]] = [
+        (topic, cloud(k, frame, ns)) for topic, frame in CLOUD_TOPICS.items()
+    ]
     out.append(("/clock", Clock(clock=stamp(ns))))
     out.append(("/rig/speed", Float64(data=100.0 + 0.25 * k if k != 7 else -0.0)))
-    out.append(("/joint_states", JointState(
-        header=Header(stamp=stamp(ns), frame_id=""), name=["shaft", "disc"],
-        position=[0.1 * k, math.pi - k], velocity=[628.3, 1.5 * k], effort=[])))
+    out.append(
+        (
+            "/joint_states",
+            JointState(
+                header=Header(stamp=stamp(ns), frame_id=""),
+                name=["shaft", "disc"],
+                position=[0.1 * k, math.pi - k],
+                velocity=[628.3, 1.5 * k],
+                effort=[],
+            ),
+        )
+    )
     if k % 5 == 0:
-        out.append(("/rig/status", String(data=f"step {k}: état ✓ spin-up" if k % 10 == 0 else "")))
+        out.append(
+            ("/rig/status", String(data=f"step {k}: état ✓ spin-up" if k % 10 == 0 else ""))
+        )
     if k % 10 == 0:
-        out.append(("/diagnostics", DiagnosticArray(header=Header(stamp=stamp(ns)), status=[
-            DiagnosticStatus(level=bytes([k // 10 % 3]), name="simulator: rotor model", message="running",
-                             hardware_id="/rig/simulator",
-                             values=[KeyValue(key="case", value="2"), KeyValue(key="k", value=str(k))]),
-            DiagnosticStatus(level=b"\x00", name="recorder", message="", hardware_id="", values=[]),
-        ])))
+        out.append(
+            (
+                "/diagnostics",
+                DiagnosticArray(
+                    header=Header(stamp=stamp(ns)),
+                    status=[
+                        DiagnosticStatus(
+                            level=bytes([k // 10 % 3]),
+                            name="simulator: rotor model",
+                            message="running",
+                            hardware_id="/rig/simulator",
+                            values=[
+                                KeyValue(key="case", value="2"),
+                                KeyValue(key="k", value=str(k)),
+                            ],
+                        ),
+                        DiagnosticStatus(
+                            level=b"\x00", name="recorder", message="", hardware_id="", values=[]
+                        ),
+                    ],
+                ),
+            )
+        )
     return out
 
 
-def write_bag(directory: Path, compression: str, chunk_size: int = 1 << 20, max_file_size: int = 0,
-              log_times=None) -> list[dict]:
+def write_bag(
+    directory: Path,
+    compression: str,
+    chunk_size: int = 1 << 20,
+    max_file_size: int = 0,
+    log_times=None,
+) -> list[dict]:
     """Write STEPS steps; returns what was written, in write order: topic, log_time, msg, data."""
     written = []
-    with BagWriter(directory, compression, chunk_size=chunk_size, max_file_size=max_file_size) as w:
+    with BagWriter(
+        directory, compression, chunk_size=chunk_size, max_file_size=max_file_size
+    ) as w:
         for topic, typ in TOPICS.items():
-            w.add_topic(TopicInfo(topic, typ, (qos_dict(depth=1000 if "probes" in topic else 10),)))
+            w.add_topic(
+                TopicInfo(topic, typ, (qos_dict(depth=1000 if "probes" in topic else 10),))
+            )
         for k in range(STEPS):
             ns = log_times(k) if log_times else T0 + k * DT
             for j, (topic, msg) in enumerate(step_messages(k, ns)):
@@ -152,22 +224,52 @@ def expected_values(topic: str, msg) -> dict:
     if typ == "rosgraph_msgs/msg/Clock":
         return {"clock": {"sec": msg.clock.sec, "nanosec": msg.clock.nanosec}}
     if typ == "sensor_msgs/msg/JointState":
-        return {"name": list(msg.name), "position": list(msg.position), "velocity": list(msg.velocity),
-                "effort": list(msg.effort),
-                "header": {"stamp": {"sec": msg.header.stamp.sec, "nanosec": msg.header.stamp.nanosec},
-                           "frame_id": msg.header.frame_id}}
+        return {
+            "name": list(msg.name),
+            "position": list(msg.position),
+            "velocity": list(msg.velocity),
+            "effort": list(msg.effort),
+            "header": {
+                "stamp": {"sec": msg.header.stamp.sec, "nanosec": msg.header.stamp.nanosec},
+                "frame_id": msg.header.frame_id,
+            },
+        }
     if typ == "diagnostic_msgs/msg/DiagnosticArray":
-        return {"status": [{"level": s.level[0], "name": s.name, "message": s.message, "hardware_id": s.hardware_id,
-                            "values": [{"key": kv.key, "value": kv.value} for kv in s.values]} for s in msg.status]}
+        return {
+            "status": [
+                {
+                    "level": s.level[0],
+                    "name": s.name,
+                    "message": s.message,
+                    "hardware_id": s.hardware_id,
+                    "values": [{"key": kv.key, "value": kv.value} for kv in s.values],
+                }
+                for s in msg.status
+            ]
+        }
     if typ == "sensor_msgs/msg/PointCloud2":
         data = bytes(msg.data)
-        return {"header": {"stamp": {"sec": msg.header.stamp.sec, "nanosec": msg.header.stamp.nanosec},
-                           "frame_id": msg.header.frame_id},
-                "height": msg.height, "width": msg.width, "point_step": msg.point_step, "row_step": msg.row_step,
-                "is_bigendian": msg.is_bigendian, "is_dense": msg.is_dense,
-                "fields": [{"name": f.name, "offset": f.offset, "datatype": f.datatype, "count": f.count}
-                           for f in msg.fields],
-                "data": {"typed": "Uint8Array", "length": len(data), "sha256": hashlib.sha256(data).hexdigest()}}
+        return {
+            "header": {
+                "stamp": {"sec": msg.header.stamp.sec, "nanosec": msg.header.stamp.nanosec},
+                "frame_id": msg.header.frame_id,
+            },
+            "height": msg.height,
+            "width": msg.width,
+            "point_step": msg.point_step,
+            "row_step": msg.row_step,
+            "is_bigendian": msg.is_bigendian,
+            "is_dense": msg.is_dense,
+            "fields": [
+                {"name": f.name, "offset": f.offset, "datatype": f.datatype, "count": f.count}
+                for f in msg.fields
+            ],
+            "data": {
+                "typed": "Uint8Array",
+                "length": len(data),
+                "sha256": hashlib.sha256(data).hexdigest(),
+            },
+        }
     raise AssertionError(typ)
 
 
@@ -186,18 +288,27 @@ def check_report(report: dict, written: list[dict], *, log_time_order: bool = Tr
     for w in written:
         counts[w["topic"]] = counts.get(w["topic"], 0) + 1
     by_log_time = sorted(written, key=lambda w: w["log_time"])
-    for mode, order in (("indexed", by_log_time if log_time_order else written), ("streamed", written)):
+    for mode, order in (
+        ("indexed", by_log_time if log_time_order else written),
+        ("streamed", written),
+    ):
         r = report[mode]
         assert r["messages"] == len(written), (mode, r["messages"], len(written))
         assert {t: v["count"] for t, v in r["per_topic"].items()} == counts, mode
         for topic, v in r["per_topic"].items():
             assert v["decoded"] == v["count"], (mode, topic)
-            assert v["schema"] == TOPICS[topic] and v["schema_encoding"] == "ros2msg", (mode, topic, v)
+            assert v["schema"] == TOPICS[topic] and v["schema_encoding"] == "ros2msg", (
+                mode,
+                topic,
+                v,
+            )
             assert v["message_encoding"] == "cdr", (mode, topic)
             # CDR ignores trailing bytes; more than alignment padding would mean a schema mismatch
             # (Fast-CDR pads an empty float64[] at the end, e.g. JointState.effort, to 8 bytes)
             assert v["max_trailing_bytes"] < 8, (mode, topic, v["max_trailing_bytes"])
-            assert v["data_bytes"] == sum(len(w["data"]) for w in written if w["topic"] == topic), (mode, topic)
+            assert v["data_bytes"] == sum(
+                len(w["data"]) for w in written if w["topic"] == topic
+            ), (mode, topic)
         # PointCloud2 totals against the messages written
         for topic in CLOUD_TOPICS:
             msgs = [w["msg"] for w in order if w["topic"] == topic]
@@ -205,12 +316,25 @@ def check_report(report: dict, written: list[dict], *, log_time_order: bool = Tr
             assert pc["messages"] == len(msgs)
             assert pc["width_sum"] == sum(m.width for m in msgs), (mode, topic)
             assert pc["data_bytes"] == sum(len(m.data) for m in msgs), (mode, topic)
-            assert pc["data_sha256"] == hashlib.sha256(b"".join(bytes(m.data) for m in msgs)).hexdigest(), mode
-            assert pc["fields"] == ["t:0:8:1", "x:8:8:1", "y:16:8:1", "phase:24:8:1"] and pc["layout_errors"] == 0
+            assert (
+                pc["data_sha256"]
+                == hashlib.sha256(b"".join(bytes(m.data) for m in msgs)).hexdigest()
+            ), mode
+            assert (
+                pc["fields"] == ["t:0:8:1", "x:8:8:1", "y:16:8:1", "phase:24:8:1"]
+                and pc["layout_errors"] == 0
+            )
         # every decoded message, in the mode's order
         for topic in TOPICS:
-            exp = [(str(w["log_time"]), expected_values(topic, w["msg"])) for w in order if w["topic"] == topic]
-            got = [(s["log_time"], subset(s["value"], e)) for s, (_, e) in zip(r["samples"][topic], exp)]
+            exp = [
+                (str(w["log_time"]), expected_values(topic, w["msg"]))
+                for w in order
+                if w["topic"] == topic
+            ]
+            got = [
+                (s["log_time"], subset(s["value"], e))
+                for s, (_, e) in zip(r["samples"][topic], exp)
+            ]
             assert len(r["samples"][topic]) == len(exp), (mode, topic)
             assert got == exp, (mode, topic)
     assert report["probe_check"]["agree"], report["probe_check"]["problems"]
@@ -228,7 +352,9 @@ def test_foxglove_readers_decode_every_message(tmp_path, node, compression, chun
     assert idx["compression"] == ["" if compression == "none" else compression]
     assert (idx["chunks"] > 1) == (chunk_size < 1 << 20), idx["chunks"]
     assert idx["statistics"]["message_count"] == len(written)
-    assert idx["statistics"]["per_topic"] == {t: sum(w["topic"] == t for w in written) for t in TOPICS}
+    assert idx["statistics"]["per_topic"] == {
+        t: sum(w["topic"] == t for w in written) for t in TOPICS
+    }
     assert idx["statistics"]["chunk_count"] == idx["chunks"]
     assert "rosbag2" in idx["metadata"]
     assert report["streamed"]["complete"]
@@ -246,14 +372,17 @@ def test_split_bag_every_file_reads_on_its_own(tmp_path, node):
         r = read_ok(node, f)
         assert r["indexed"]["per_topic"].keys() <= TOPICS.keys()
         for mode in ("indexed", "streamed"):
-            assert {t: v["count"] for t, v in r[mode]["per_topic"].items()} == \
-                {t: v["count"] for t, v in r["indexed"]["per_topic"].items()}
+            assert {t: v["count"] for t, v in r[mode]["per_topic"].items()} == {
+                t: v["count"] for t, v in r["indexed"]["per_topic"].items()
+            }
         for t, v in r["indexed"]["per_topic"].items():
             total[t] = total.get(t, 0) + v["count"]
         for t, pc in r["indexed"]["pointcloud"].items():
             widths[t] = widths.get(t, 0) + pc["width_sum"]
     assert total == {t: sum(w["topic"] == t for w in written) for t in TOPICS}
-    assert widths == {t: sum(w["msg"].width for w in written if w["topic"] == t) for t in CLOUD_TOPICS}
+    assert widths == {
+        t: sum(w["msg"].width for w in written if w["topic"] == t) for t in CLOUD_TOPICS
+    }
 
 
 @pytest.mark.parametrize("compression", ["zstd", "none"])
@@ -285,10 +414,10 @@ def test_damaged_chunk_is_reported(tmp_path, node, compression):
     size = len(raw)
     # Chunk record: opcode(1) length(8) start(8) end(8) uncompressed_size(8) crc(4) compression(4+n) records(8+m)
     pos = c.chunk_start_offset + 1 + 8 + 8 + 8 + 8 + 4
-    pos += 4 + int.from_bytes(raw[pos:pos + 4], "little")
-    n = int.from_bytes(raw[pos:pos + 8], "little")
+    pos += 4 + int.from_bytes(raw[pos : pos + 4], "little")
+    n = int.from_bytes(raw[pos : pos + 8], "little")
     assert 0 < n < c.chunk_length
-    raw[pos + 8:pos + 8 + n] = bytes(n)
+    raw[pos + 8 : pos + 8 + n] = bytes(n)
     f.write_bytes(bytes(raw))
     assert f.stat().st_size == size
     rc, report, err = read_ts(node, f)
@@ -307,7 +436,7 @@ def test_bad_message_index_is_reported(tmp_path, node):
     raw = bytearray(f.read_bytes())
     # MessageIndex record: opcode(1) length(8) channel_id(2) records length(4), then (log_time, offset) u64 pairs
     assert raw[pos] == 0x07
-    raw[pos + 1 + 8 + 2 + 4 + 8:pos + 1 + 8 + 2 + 4 + 16] = (1 << 40).to_bytes(8, "little")
+    raw[pos + 1 + 8 + 2 + 4 + 8 : pos + 1 + 8 + 2 + 4 + 16] = (1 << 40).to_bytes(8, "little")
     f.write_bytes(bytes(raw))
     rc, report, err = read_ts(node, f)
     assert rc != 0
@@ -324,4 +453,6 @@ def test_truncated_file_is_reported(tmp_path, node):
     rc, report, err = read_ts(node, f)
     assert rc != 0
     assert report["indexed"]["errors"] and report["streamed"]["errors"], err
-    assert any("truncated" in e for e in report["streamed"]["errors"]), report["streamed"]["errors"]
+    assert any("truncated" in e for e in report["streamed"]["errors"]), report["streamed"][
+        "errors"
+    ]

@@ -1,6 +1,6 @@
 """ROS 2 launch file of the whole rig (for installations with ros2launch):
 
-    ros2 launch rotor_sim rig.launch.py case:=2 bearing:=uncavitated output:=my_bag
+ros2 launch rotor_sim rig.launch.py case:=2 bearing:=uncavitated output:=my_bag
 """
 
 from launch import LaunchDescription
@@ -11,12 +11,25 @@ from launch_ros.actions import Node
 
 def generate_launch_description():
     case = LaunchConfiguration("case")
-    return LaunchDescription([
-        DeclareLaunchArgument("case", default_value="2", description="Table 1 case"),
-        DeclareLaunchArgument("bearing", default_value="uncavitated", description="uncavitated or cavitated"),
-        DeclareLaunchArgument("output", default_value="", description="bag directory ('' = time-stamped)"),
-        Node(package="rotor_sim", executable="recorder", parameters=[{"output": LaunchConfiguration("output")}]),
-        Node(package="rotor_sim", executable="analyzer", parameters=[{"case": case}]),
-        Node(package="rotor_sim", executable="simulator",
-             parameters=[{"case": case, "bearing": LaunchConfiguration("bearing")}]),
-    ])
+    return LaunchDescription(
+        [
+            DeclareLaunchArgument("case", default_value="2", description="Table 1 case"),
+            DeclareLaunchArgument(
+                "bearing", default_value="uncavitated", description="uncavitated or cavitated"
+            ),
+            DeclareLaunchArgument(
+                "output", default_value="", description="bag directory ('' = time-stamped)"
+            ),
+            Node(
+                package="rotor_sim",
+                executable="recorder",
+                parameters=[{"output": LaunchConfiguration("output")}],
+            ),
+            Node(package="rotor_sim", executable="analyzer", parameters=[{"case": case}]),
+            Node(
+                package="rotor_sim",
+                executable="simulator",
+                parameters=[{"case": case, "bearing": LaunchConfiguration("bearing")}],
+            ),
+        ]
+    )

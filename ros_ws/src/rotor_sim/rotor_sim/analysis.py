@@ -93,11 +93,20 @@ class AnalysisConfig:
         if not (self.window > 0 and math.isfinite(self.window)):
             raise ParameterError("window", f"{self.window:g} s is out of range: must be > 0")
         if not (self.update_rate > 0 and math.isfinite(self.update_rate)):
-            raise ParameterError("update_rate", f"{self.update_rate:g} Hz is out of range: must be > 0")
+            raise ParameterError(
+                "update_rate", f"{self.update_rate:g} Hz is out of range: must be > 0"
+            )
         lo, hi = self.whirl_band
         if not (0 < lo < hi < 1):
             raise ParameterError("whirl_band", f"({lo:g}, {hi:g}) must satisfy 0 < low < high < 1")
-        for name in ("dominance", "subsync_ratio", "min_amplitude", "natural_tolerance", "warn_pk_pk", "error_pk_pk"):
+        for name in (
+            "dominance",
+            "subsync_ratio",
+            "min_amplitude",
+            "natural_tolerance",
+            "warn_pk_pk",
+            "error_pk_pk",
+        ):
             v = getattr(self, name)
             if not (v >= 0 and math.isfinite(v)):
                 raise ParameterError(name, f"{v:g} is out of range: must be >= 0")
@@ -182,9 +191,16 @@ def running_speed(t: np.ndarray, phase: np.ndarray) -> float:
     return float(turned / (t[-1] - t[0]) / (2 * math.pi))
 
 
-def window_features(t: np.ndarray, x: np.ndarray, y: np.ndarray, phase: np.ndarray, sample_rate: float,
-                    cfg: AnalysisConfig, carrier: np.ndarray | None = None,
-                    unwrapped: np.ndarray | None = None) -> tuple[Features, FullSpectrum]:
+def window_features(
+    t: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    phase: np.ndarray,
+    sample_rate: float,
+    cfg: AnalysisConfig,
+    carrier: np.ndarray | None = None,
+    unwrapped: np.ndarray | None = None,
+) -> tuple[Features, FullSpectrum]:
     """All features of one window of probe readings ``x, y`` (m) with keyphasor ``phase`` (rad).
 
     ``carrier`` may pass ``exp(-i phase)`` and ``unwrapped`` the unwrapped shaft angle (rad):
@@ -221,7 +237,11 @@ def window_features(t: np.ndarray, x: np.ndarray, y: np.ndarray, phase: np.ndarr
     fwd1 = abs((np.dot(z, wc1) - zm * s1) / sw)
     bwd1 = abs((np.dot(z, np.conj(wc1)) - zm * s1.conjugate()) / sw)
     ecc = math.hypot(mx, my) / cfg.clearance if cfg.clearance else float("nan")
-    ecc_max = math.sqrt(float(np.max(hx * hx + hy * hy))) / cfg.clearance if cfg.clearance else float("nan")
+    ecc_max = (
+        math.sqrt(float(np.max(hx * hx + hy * hy))) / cfg.clearance
+        if cfg.clearance
+        else float("nan")
+    )
     # Largest sub-synchronous component, forward or backward, from 0.05 X (and
     # 3 bins) up to 0.95 X, staying 3 bins clear of 1X: the Hann main lobe is
     # +-2 bins wide, so closer bins hold 1X leakage, not another component.
@@ -231,19 +251,35 @@ def window_features(t: np.ndarray, x: np.ndarray, y: np.ndarray, phase: np.ndarr
         lo = max(3, int(math.ceil(0.05 * speed / df)))
         hi = int(math.floor(min(0.95 * speed, speed - 3 * df) / df))
         if hi > lo:
-            fseg, bseg = spec.forward[lo:hi + 1], spec.backward[lo:hi + 1]
+            fseg, bseg = spec.forward[lo : hi + 1], spec.backward[lo : hi + 1]
             kf, kb = int(np.argmax(fseg)), int(np.argmax(bseg))
             forward = fseg[kf] >= bseg[kb]
             mag = spec.forward if forward else spec.backward
             pk = interpolate_peak(mag, lo + (kf if forward else kb), df)
             sub = (pk.frequency, pk.amplitude, pk.frequency / speed, bool(forward))
     feats = Features(
-        t_end=float(t[-1]), speed=float(speed),
-        amp_1x_x=abs(v1x), phase_1x_x=_lag_deg(v1x), amp_1x_y=abs(v1y), phase_1x_y=_lag_deg(v1y),
-        amp_2x_x=abs(v2x), phase_2x_x=_lag_deg(v2x), amp_2x_y=abs(v2y), phase_2x_y=_lag_deg(v2y),
-        forward_1x=fwd1, backward_1x=bwd1,
-        pk_pk_x=float(np.ptp(x)), pk_pk_y=float(np.ptp(y)), mean_x=mx, mean_y=my, eccentricity=ecc, eccentricity_max=ecc_max,
-        sub_frequency=sub[0], sub_amplitude=sub[1], sub_ratio=sub[2], sub_forward=sub[3],
+        t_end=float(t[-1]),
+        speed=float(speed),
+        amp_1x_x=abs(v1x),
+        phase_1x_x=_lag_deg(v1x),
+        amp_1x_y=abs(v1y),
+        phase_1x_y=_lag_deg(v1y),
+        amp_2x_x=abs(v2x),
+        phase_2x_x=_lag_deg(v2x),
+        amp_2x_y=abs(v2y),
+        phase_2x_y=_lag_deg(v2y),
+        forward_1x=fwd1,
+        backward_1x=bwd1,
+        pk_pk_x=float(np.ptp(x)),
+        pk_pk_y=float(np.ptp(y)),
+        mean_x=mx,
+        mean_y=my,
+        eccentricity=ecc,
+        eccentricity_max=ecc_max,
+        sub_frequency=sub[0],
+        sub_amplitude=sub[1],
+        sub_ratio=sub[2],
+        sub_forward=sub[3],
     )
     return feats, spec
 
@@ -336,18 +372,18 @@ class RollingWindow:
                 b[cap:] = v[-cap:]
                 continue
             first = min(m, cap - w)
-            b[w:w + first] = v[:first]
-            b[w + cap:w + cap + first] = v[:first]
+            b[w : w + first] = v[:first]
+            b[w + cap : w + cap + first] = v[:first]
             if first < m:
-                b[:m - first] = v[first:]
-                b[cap:cap + m - first] = v[first:]
+                b[: m - first] = v[first:]
+                b[cap : cap + m - first] = v[first:]
         self._w = 0 if m >= cap else (w + m) % cap
         self.size = min(cap, self.size + m)
 
     def view(self, name: str) -> np.ndarray:
         """The newest ``size`` samples of a column, oldest first (a read-only view)."""
         start = (self._w - self.size) % self.cap
-        v = self._buf[name][start:start + self.size]
+        v = self._buf[name][start : start + self.size]
         v.flags.writeable = False
         return v
 
@@ -404,54 +440,93 @@ class PlaneAnalyzer:
         arrays = (block.t, block.x, block.y, block.phase)
         if not all(np.all(np.isfinite(a)) for a in arrays):
             self._clear()
-            yield StreamEvent(2, f"{self.name}: non-finite samples in the block at t = {t_abs:.6g} s; "
-                                 "block dropped, window restarted", t_abs)
+            yield StreamEvent(
+                2,
+                f"{self.name}: non-finite samples in the block at t = {t_abs:.6g} s; "
+                "block dropped, window restarted",
+                t_abs,
+            )
             return
         if n >= 2:
             dts = np.diff(block.t)
-            dt = float(block.t[-1] - block.t[0]) / (n - 1)  # regular sampling: the mean step is the step
+            dt = float(block.t[-1] - block.t[0]) / (
+                n - 1
+            )  # regular sampling: the mean step is the step
             if dt <= 0 or np.any(np.abs(dts - dt) > 1e-6 * dt + 1e-12):
                 self._clear()
-                yield StreamEvent(2, f"{self.name}: irregular sample times in the block at t = {t_abs:.6g} s; "
-                                     "block dropped, window restarted", t_abs)
+                yield StreamEvent(
+                    2,
+                    f"{self.name}: irregular sample times in the block at t = {t_abs:.6g} s; "
+                    "block dropped, window restarted",
+                    t_abs,
+                )
                 return
             rate = 1.0 / dt
             if self.sample_rate is None:
                 self.sample_rate = rate
             elif abs(rate - self.sample_rate) > 1e-6 * self.sample_rate:
-                yield StreamEvent(1, f"{self.name}: sample rate changed from {self.sample_rate:.6g} to "
-                                     f"{rate:.6g} Hz at t = {t_abs:.6g} s; window restarted", t_abs)
+                yield StreamEvent(
+                    1,
+                    f"{self.name}: sample rate changed from {self.sample_rate:.6g} to "
+                    f"{rate:.6g} Hz at t = {t_abs:.6g} s; window restarted",
+                    t_abs,
+                )
                 self.sample_rate = rate
                 self._clear()
         if self.sample_rate is None:
-            yield StreamEvent(1, f"{self.name}: single-sample block before the sample rate is known; ignored", t_abs)
+            yield StreamEvent(
+                1,
+                f"{self.name}: single-sample block before the sample rate is known; ignored",
+                t_abs,
+            )
             return
-        if self.sample_rate > MAX_SAMPLE_RATE or self.cfg.window * self.sample_rate > MAX_WINDOW_SAMPLES:
+        if (
+            self.sample_rate > MAX_SAMPLE_RATE
+            or self.cfg.window * self.sample_rate > MAX_WINDOW_SAMPLES
+        ):
             rate = self.sample_rate
             self.sample_rate = None
             self._clear()
-            yield StreamEvent(2, f"{self.name}: block at t = {t_abs:.6g} s claims {rate:.6g} Hz; a {self.cfg.window:g} s "
-                                 f"window would hold {self.cfg.window * rate:.3g} samples (limits: {MAX_SAMPLE_RATE:g} Hz, "
-                                 f"{MAX_WINDOW_SAMPLES} samples); block dropped", t_abs)
+            yield StreamEvent(
+                2,
+                f"{self.name}: block at t = {t_abs:.6g} s claims {rate:.6g} Hz; a {self.cfg.window:g} s "
+                f"window would hold {self.cfg.window * rate:.3g} samples (limits: {MAX_SAMPLE_RATE:g} Hz, "
+                f"{MAX_WINDOW_SAMPLES} samples); block dropped",
+                t_abs,
+            )
             return
         period_ns = 1e9 / self.sample_rate
         t_ns = block.stamp_ns + np.round(block.t * 1e9)
         c = self._continuity.check(t_ns, period_ns, block.x.tobytes())
         keep = c.keep
         if c.verdict is Verdict.DUPLICATE:
-            yield StreamEvent(1, f"{self.name}: duplicate block at t = {t_abs:.6g} s dropped", t_abs)
+            yield StreamEvent(
+                1, f"{self.name}: duplicate block at t = {t_abs:.6g} s dropped", t_abs
+            )
             return
         if c.verdict is Verdict.GAP:
-            yield StreamEvent(1, f"{self.name}: gap of {c.missing:.6g} s ({c.missing * self.sample_rate:.0f} samples) "
-                                 f"before t = {t_abs:.6g} s (dropped messages?); window restarted", t_abs)
+            yield StreamEvent(
+                1,
+                f"{self.name}: gap of {c.missing:.6g} s ({c.missing * self.sample_rate:.0f} samples) "
+                f"before t = {t_abs:.6g} s (dropped messages?); window restarted",
+                t_abs,
+            )
             self._clear()
         elif c.verdict is Verdict.RESTART:
-            yield StreamEvent(1, f"{self.name}: the source restarted (time went back to t = {t_abs:.6g} s); "
-                                 "window restarted", t_abs)
+            yield StreamEvent(
+                1,
+                f"{self.name}: the source restarted (time went back to t = {t_abs:.6g} s); "
+                "window restarted",
+                t_abs,
+            )
             self._clear()
         elif c.verdict is Verdict.OVERLAP:
-            yield StreamEvent(1, f"{self.name}: block at t = {t_abs:.6g} s overlaps the previous one; "
-                                 "repeated samples dropped", t_abs)
+            yield StreamEvent(
+                1,
+                f"{self.name}: block at t = {t_abs:.6g} s overlaps the previous one; "
+                "repeated samples dropped",
+                t_abs,
+            )
         times = block.t[keep] + t_abs
         self._append(times, block.x[keep], block.y[keep], block.phase[keep])
         yield from self._maybe_report()
@@ -459,7 +534,9 @@ class PlaneAnalyzer:
     def _append(self, t, x, y, p) -> None:
         cap = self.window_samples
         if self._ring is None or self._ring.cap != cap:
-            self._ring = RollingWindow(cap, {"t": float, "x": float, "y": float, "p": float, "c": complex, "u": float})
+            self._ring = RollingWindow(
+                cap, {"t": float, "x": float, "y": float, "p": float, "c": complex, "u": float}
+            )
         # the shaft angle unwrapped sample by sample, so the window's speed is one difference
         prev = p[0] if self._last_phase is None else self._last_phase
         steps = np.mod(np.diff(p, prepend=prev) + math.pi, 2 * math.pi) - math.pi
@@ -474,22 +551,31 @@ class PlaneAnalyzer:
             return
         self._since = 0
         w = self._ring.view
-        feats, spec = window_features(w("t"), w("x"), w("y"), w("p"), self.sample_rate, self.cfg, w("c"), w("u"))
+        feats, spec = window_features(
+            w("t"), w("x"), w("y"), w("p"), self.sample_rate, self.cfg, w("c"), w("u")
+        )
         cand = classify(feats, self.cfg)
         state = self.tracker.update(cand)
         level = STATE_LEVEL[state]
         msg = state.value
         pk = max(feats.pk_pk_x, feats.pk_pk_y)
         if self.cfg.error_pk_pk and pk >= self.cfg.error_pk_pk:
-            level, msg = 2, f"{msg}; peak-to-peak {pk * 1e6:.3g} um >= error limit {self.cfg.error_pk_pk * 1e6:.3g} um"
+            level, msg = (
+                2,
+                f"{msg}; peak-to-peak {pk * 1e6:.3g} um >= error limit {self.cfg.error_pk_pk * 1e6:.3g} um",
+            )
         elif self.cfg.warn_pk_pk and pk >= self.cfg.warn_pk_pk:
-            level, msg = max(level, 1), f"{msg}; peak-to-peak {pk * 1e6:.3g} um >= warning limit {self.cfg.warn_pk_pk * 1e6:.3g} um"
+            level, msg = (
+                max(level, 1),
+                f"{msg}; peak-to-peak {pk * 1e6:.3g} um >= warning limit {self.cfg.warn_pk_pk * 1e6:.3g} um",
+            )
         self.reports += 1
         yield WindowReport(feats, spec, cand, state, level, msg)
 
 
-def blocks_from_arrays(t: np.ndarray, x: np.ndarray, y: np.ndarray, phase: np.ndarray,
-                       block_samples: int = 1000) -> Iterator[ProbeBlock]:
+def blocks_from_arrays(
+    t: np.ndarray, x: np.ndarray, y: np.ndarray, phase: np.ndarray, block_samples: int = 1000
+) -> Iterator[ProbeBlock]:
     """Cut continuous arrays (s, m, m, rad) into blocks, for offline analysis."""
     for i in range(0, len(t), block_samples):
         s = slice(i, i + block_samples)

@@ -12,13 +12,37 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from .bag_reader import BagError, BagMessage, BagReader, Integrity, TopicInfo, bag_files, iter_messages, topics_of
+from .bag_reader import (
+    BagError,
+    BagMessage,
+    BagReader,
+    Integrity,
+    TopicInfo,
+    bag_files,
+    iter_messages,
+    topics_of,
+)
 from .bag_writer import COMPRESSION, BagWriter, qos_dict
 from .probe_tracks import ProbeCollector, ProbeTrack, is_probe_topic, read_probe_planes
 
-__all__ = ["BagError", "BagMessage", "BagReader", "BagWriter", "COMPRESSION", "Integrity", "ProbeTrack",
-           "TopicInfo", "bag_files", "info", "is_probe_topic", "iter_messages", "qos_dict", "read_probe_planes",
-           "repair", "topics_of"]
+__all__ = [
+    "BagError",
+    "BagMessage",
+    "BagReader",
+    "BagWriter",
+    "COMPRESSION",
+    "Integrity",
+    "ProbeTrack",
+    "TopicInfo",
+    "bag_files",
+    "info",
+    "is_probe_topic",
+    "iter_messages",
+    "qos_dict",
+    "read_probe_planes",
+    "repair",
+    "topics_of",
+]
 
 
 def info(path: str | os.PathLike[str]) -> dict:
@@ -52,7 +76,9 @@ def info(path: str | os.PathLike[str]) -> dict:
     }
 
 
-def repair(path: str | os.PathLike[str], out: str | os.PathLike[str], compression: str = "zstd") -> dict:
+def repair(
+    path: str | os.PathLike[str], out: str | os.PathLike[str], compression: str = "zstd"
+) -> dict:
     """Copy every readable message of a (possibly damaged) bag into a new, complete bag at ``out``.
 
     The new bag's index, statistics and ``metadata.yaml`` describe exactly the
@@ -74,8 +100,12 @@ def repair(path: str | os.PathLike[str], out: str | os.PathLike[str], compressio
             if m.topic not in w.topics:
                 w.add_topic(TopicInfo(m.topic, m.type, m.qos, m.schema))
             w.write(m.topic, m.data, m.log_time, m.publish_time)
-    return {"bag": str(out), "messages": sum(w.counts.values()), "topics": dict(w.counts),
-            "source_problems": reader.integrity.all_problems()}
+    return {
+        "bag": str(out),
+        "messages": sum(w.counts.values()),
+        "topics": dict(w.counts),
+        "source_problems": reader.integrity.all_problems(),
+    }
 
 
 def _chain(first: BagMessage, rest):

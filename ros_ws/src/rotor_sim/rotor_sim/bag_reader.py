@@ -29,7 +29,16 @@ from pathlib import Path
 from typing import Any, Iterator, Sequence
 
 import yaml
-from mcap.records import Channel, Chunk, Footer, Message, MessageIndex, Metadata, Schema, Statistics
+from mcap.records import (
+    Channel,
+    Chunk,
+    Footer,
+    Message,
+    MessageIndex,
+    Metadata,
+    Schema,
+    Statistics,
+)
 from mcap.stream_reader import StreamReader, breakup_chunk
 
 from .errors import RotorSimError
@@ -122,16 +131,27 @@ class Integrity:
         return not self.problems and all(not f.problems for f in self.files)
 
     def all_problems(self) -> list[str]:
-        return [f"{f.path.name}: {p}" for f in self.files for p in f.problems] + list(self.problems)
+        return [f"{f.path.name}: {p}" for f in self.files for p in f.problems] + list(
+            self.problems
+        )
 
     def as_dict(self) -> dict[str, Any]:
         return {
             "ok": self.ok,
             "problems": self.all_problems(),
-            "files": [{"file": f.path.name, "bytes": f.size, "complete": f.complete, "messages": f.messages,
-                       "indexed_but_missing": f.missing, "chunks": f.chunks, "damaged_chunks": f.bad_chunks,
-                       "readable_bytes": f.readable_bytes}
-                      for f in self.files],
+            "files": [
+                {
+                    "file": f.path.name,
+                    "bytes": f.size,
+                    "complete": f.complete,
+                    "messages": f.messages,
+                    "indexed_but_missing": f.missing,
+                    "chunks": f.chunks,
+                    "damaged_chunks": f.bad_chunks,
+                    "readable_bytes": f.readable_bytes,
+                }
+                for f in self.files
+            ],
         }
 
     def compare_metadata(self) -> None:
@@ -143,7 +163,9 @@ class Integrity:
         try:
             claimed = int(info["message_count"])
             if claimed != self.messages:
-                self.problems.append(f"metadata.yaml claims {claimed} messages; the files hold {self.messages}")
+                self.problems.append(
+                    f"metadata.yaml claims {claimed} messages; the files hold {self.messages}"
+                )
             present: dict[str, int] = {}
             for f in self.files:
                 for t, n in f.topics.items():
@@ -152,8 +174,10 @@ class Integrity:
                 name = entry["topic_metadata"]["name"]
                 n = int(entry["message_count"])
                 if n != present.get(name, 0):
-                    self.problems.append(f"metadata.yaml claims {n} messages on {name}; the files hold "
-                                         f"{present.get(name, 0)}")
+                    self.problems.append(
+                        f"metadata.yaml claims {n} messages on {name}; the files hold "
+                        f"{present.get(name, 0)}"
+                    )
             listed = list(info.get("relative_file_paths") or [])
             names = [f.path.name for f in self.files]
             if sorted(listed) != sorted(names):
@@ -174,7 +198,10 @@ def read_metadata_yaml(directory: Path) -> tuple[dict | None, str | None]:
             raise TypeError("not a mapping")
         return info, None
     except (yaml.YAMLError, UnicodeDecodeError, KeyError, TypeError) as exc:
-        return None, f"unreadable metadata.yaml ({type(exc).__name__}); using the .mcap files found"
+        return (
+            None,
+            f"unreadable metadata.yaml ({type(exc).__name__}); using the .mcap files found",
+        )
 
 
 def bag_files(path: str | os.PathLike[str]) -> list[Path]:
@@ -184,7 +211,9 @@ def bag_files(path: str | os.PathLike[str]) -> list[Path]:
         return [p]
     if not p.is_dir():
         raise BagError(f"{p}: no such bag (a directory with metadata.yaml or an .mcap file)")
-    found = sorted((f for f in p.glob("*.mcap") if f.is_file()), key=lambda f: (len(f.name), f.name))
+    found = sorted(
+        (f for f in p.glob("*.mcap") if f.is_file()), key=lambda f: (len(f.name), f.name)
+    )
     info, _problem = read_metadata_yaml(p)
     listed = []
     if info is not None and isinstance(info.get("relative_file_paths"), list):
@@ -202,7 +231,9 @@ def _decompress(chunk: Chunk) -> bytes:
     if chunk.compression == "zstd":
         import zstandard
 
-        data = zstandard.ZstdDecompressor().decompress(chunk.data, max_output_size=max(chunk.uncompressed_size, 1))
+        data = zstandard.ZstdDecompressor().decompress(
+            chunk.data, max_output_size=max(chunk.uncompressed_size, 1)
+        )
     elif chunk.compression == "lz4":
         import lz4.frame
 
@@ -212,7 +243,9 @@ def _decompress(chunk: Chunk) -> bytes:
     else:
         raise BagError(f"unknown chunk compression {chunk.compression!r}")
     if len(data) != chunk.uncompressed_size:
-        raise BagError(f"chunk decompresses to {len(data)} bytes, its header says {chunk.uncompressed_size}")
+        raise BagError(
+            f"chunk decompresses to {len(data)} bytes, its header says {chunk.uncompressed_size}"
+        )
     if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
         raise BagError("chunk CRC mismatch (damaged data)")
     return data
@@ -221,8 +254,14 @@ def _decompress(chunk: Chunk) -> bytes:
 def _chunk_records(chunk: Chunk) -> list:
     """The records inside a chunk (decompressed and checked here, parsed by mcap)."""
     data = _decompress(chunk)
-    plain = Chunk(compression="", data=data, message_start_time=chunk.message_start_time,
-                  message_end_time=chunk.message_end_time, uncompressed_crc=0, uncompressed_size=len(data))
+    plain = Chunk(
+        compression="",
+        data=data,
+        message_start_time=chunk.message_start_time,
+        message_end_time=chunk.message_end_time,
+        uncompressed_crc=0,
+        uncompressed_size=len(data),
+    )
     return breakup_chunk(plain)
 
 
@@ -244,18 +283,24 @@ class _ChunkTally:
         if self.indexed and self.indexed != self.found:
             lost = max(0, n_index - sum(self.found.values()))
             rep.missing += lost
-            rep.note(f"chunk at byte {self.offset}: {sum(self.found.values())} messages, its index lists {n_index}"
-                     + (f" ({lost} indexed but missing)" if lost else ""))
+            rep.note(
+                f"chunk at byte {self.offset}: {sum(self.found.values())} messages, its index lists {n_index}"
+                + (f" ({lost} indexed but missing)" if lost else "")
+            )
 
 
-def read_file(path: Path, rep: FileIntegrity, topics: set[str] | None = None) -> Iterator[BagMessage]:
+def read_file(
+    path: Path, rep: FileIntegrity, topics: set[str] | None = None
+) -> Iterator[BagMessage]:
     """Every readable message of one ``.mcap`` file; fills ``rep`` as it goes."""
     with open(path, "rb") as fh:
         rep.size = os.fstat(fh.fileno()).st_size
         head = fh.read(len(MAGIC))
         if head != MAGIC:
             rep.mcap = False
-            rep.note("empty file" if rep.size == 0 else "not an MCAP file (no MCAP magic at the start)")
+            rep.note(
+                "empty file" if rep.size == 0 else "not an MCAP file (no MCAP magic at the start)"
+            )
             return
         fh.seek(0)
         schemas: dict[int, Schema] = {}
@@ -263,7 +308,9 @@ def read_file(path: Path, rep: FileIntegrity, topics: set[str] | None = None) ->
         channels: dict[int, Channel] = {}
         qos_of: dict[int, tuple] = {}
         tally: _ChunkTally | None = None
-        reader = StreamReader(fh, skip_magic=False, emit_chunks=True, record_size_limit=RECORD_LIMIT)
+        reader = StreamReader(
+            fh, skip_magic=False, emit_chunks=True, record_size_limit=RECORD_LIMIT
+        )
         records = reader.records
         while True:
             pos = fh.tell()
@@ -272,8 +319,10 @@ def read_file(path: Path, rep: FileIntegrity, topics: set[str] | None = None) ->
             except StopIteration:
                 break
             except Exception as exc:  # noqa: BLE001 - truncation or garbage: the readable part ends here
-                rep.note(f"unfinished or damaged after byte {rep.readable_bytes} of {rep.size} "
-                         f"({type(exc).__name__}); later data is lost")
+                rep.note(
+                    f"unfinished or damaged after byte {rep.readable_bytes} of {rep.size} "
+                    f"({type(exc).__name__}); later data is lost"
+                )
                 break
             rep.readable_bytes = fh.tell() if not isinstance(rec, Footer) else rep.size
             inner: list = [rec]
@@ -291,7 +340,9 @@ def read_file(path: Path, rep: FileIntegrity, topics: set[str] | None = None) ->
                     continue
             elif isinstance(rec, MessageIndex):
                 if tally is not None:
-                    tally.indexed[rec.channel_id] = tally.indexed.get(rec.channel_id, 0) + len(rec.records)
+                    tally.indexed[rec.channel_id] = tally.indexed.get(rec.channel_id, 0) + len(
+                        rec.records
+                    )
                 continue
             elif tally is not None:
                 tally.settle(rep)
@@ -310,8 +361,16 @@ def read_file(path: Path, rep: FileIntegrity, topics: set[str] | None = None) ->
                     rep.end = r.log_time if rep.end is None else max(rep.end, r.log_time)
                     if topics is None or ch.topic in topics:
                         sc = schemas.get(ch.schema_id)
-                        yield BagMessage(ch.topic, sc.name if sc else "", r.log_time, r.publish_time, r.data,
-                                         qos_of[ch.id], r.sequence, schema_text.get(ch.schema_id, ""))
+                        yield BagMessage(
+                            ch.topic,
+                            sc.name if sc else "",
+                            r.log_time,
+                            r.publish_time,
+                            r.data,
+                            qos_of[ch.id],
+                            r.sequence,
+                            schema_text.get(ch.schema_id, ""),
+                        )
                 elif isinstance(r, Schema):
                     schemas[r.id] = r
                     schema_text[r.id] = r.data.decode("utf-8", "replace")
@@ -331,7 +390,9 @@ def read_file(path: Path, rep: FileIntegrity, topics: set[str] | None = None) ->
         if not rep.complete and not any(p.startswith("unfinished") for p in rep.problems):
             rep.note("unfinished file (no footer): the recording did not finish")
         if rep.statistics is not None and rep.statistics != rep.messages:
-            rep.note(f"summary statistics claim {rep.statistics} messages; the file holds {rep.messages}")
+            rep.note(
+                f"summary statistics claim {rep.statistics} messages; the file holds {rep.messages}"
+            )
 
 
 # -- a bag ----------------------------------------------------------------------------------------
@@ -364,13 +425,17 @@ class BagReader:
         """Every readable message (optionally of some topics only), file by file in written order."""
         wanted = set(topics) if topics else None
         self.integrity.files = []
-        self.integrity.problems = [p for p in self.integrity.problems if "metadata.yaml" in p and "unreadable" in p]
+        self.integrity.problems = [
+            p for p in self.integrity.problems if "metadata.yaml" in p and "unreadable" in p
+        ]
         for f in self.files:
             rep = FileIntegrity(f)
             self.integrity.files.append(rep)
             yield from read_file(f, rep, wanted)
         if self.path.is_dir():
-            if self.integrity.metadata is not None or not any("unreadable" in p for p in self.integrity.problems):
+            if self.integrity.metadata is not None or not any(
+                "unreadable" in p for p in self.integrity.problems
+            ):
                 self.integrity.compare_metadata()
         if not any(f.mcap for f in self.integrity.files):
             raise BagError(f"{self.path}: not a bag: " + "; ".join(self.integrity.all_problems()))
@@ -382,7 +447,9 @@ class BagReader:
         return self.integrity
 
 
-def iter_messages(path: str | os.PathLike[str], topics: Sequence[str] | None = None) -> Iterator[BagMessage]:
+def iter_messages(
+    path: str | os.PathLike[str], topics: Sequence[str] | None = None
+) -> Iterator[BagMessage]:
     """Every readable message of a bag, file by file in written order (damage is logged and skipped)."""
     yield from BagReader(path).messages(topics)
 
@@ -393,7 +460,9 @@ def topics_of(path: str | os.PathLike[str]) -> dict[str, TopicInfo]:
     for f in bag_files(path):
         out.update({k: v for k, v in _file_topics(f).items() if k not in out})
     if not out:
-        raise BagError(f"{path}: no readable topics (not an MCAP bag, or damaged before its first channel)")
+        raise BagError(
+            f"{path}: no readable topics (not an MCAP bag, or damaged before its first channel)"
+        )
     return out
 
 
@@ -413,8 +482,14 @@ def _file_topics(path: Path) -> dict[str, TopicInfo]:
         if summary is not None and summary.channels:
             for ch in summary.channels.values():
                 sc = summary.schemas.get(ch.schema_id)
-                out.setdefault(ch.topic, TopicInfo(ch.topic, sc.name if sc else "",
-                                                   tuple(parse_qos(ch.metadata.get("offered_qos_profiles", "")))))
+                out.setdefault(
+                    ch.topic,
+                    TopicInfo(
+                        ch.topic,
+                        sc.name if sc else "",
+                        tuple(parse_qos(ch.metadata.get("offered_qos_profiles", ""))),
+                    ),
+                )
             return out
     for m in read_file(path, FileIntegrity(path)):
         out.setdefault(m.topic, TopicInfo(m.topic, m.type, m.qos))

@@ -35,7 +35,11 @@ from .bag_reader import BagError, BagReader, TopicInfo
 
 log = logging.getLogger(__name__)
 
-COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+COMPRESSION = {
+    "zstd": CompressionType.ZSTD,
+    "lz4": CompressionType.LZ4,
+    "none": CompressionType.NONE,
+}
 ROS_DISTRO = "jazzy"
 METADATA_VERSION = 9
 #: An infinite QoS duration as rosbag2 Jazzy writes it (RMW_DURATION_INFINITE of rmw/types.h).
@@ -43,19 +47,31 @@ _FOREVER = {"sec": 9223372036, "nsec": 854775807}
 
 
 # -- QoS as rosbag2 (metadata version 9) writes it ---------------------------------------
-def qos_dict(reliability: str = "reliable", durability: str = "volatile", history: str = "keep_last",
-             depth: int = 10) -> dict[str, Any]:
+def qos_dict(
+    reliability: str = "reliable",
+    durability: str = "volatile",
+    history: str = "keep_last",
+    depth: int = 10,
+) -> dict[str, Any]:
     """One offered QoS profile in rosbag2's v9 YAML form."""
     return {
-        "history": history, "depth": int(depth), "reliability": reliability, "durability": durability,
-        "deadline": dict(_FOREVER), "lifespan": dict(_FOREVER), "liveliness": "automatic",
-        "liveliness_lease_duration": dict(_FOREVER), "avoid_ros_namespace_conventions": False,
+        "history": history,
+        "depth": int(depth),
+        "reliability": reliability,
+        "durability": durability,
+        "deadline": dict(_FOREVER),
+        "lifespan": dict(_FOREVER),
+        "liveliness": "automatic",
+        "liveliness_lease_duration": dict(_FOREVER),
+        "avoid_ros_namespace_conventions": False,
     }
 
 
 def dump_qos(profiles: Sequence[dict]) -> str:
     """The channel-metadata form: the YAML sequence as one string (rosbag2's mcap plugin, every version)."""
-    return yaml.safe_dump([dict(p) for p in profiles], default_flow_style=False, sort_keys=False).strip()
+    return yaml.safe_dump(
+        [dict(p) for p in profiles], default_flow_style=False, sort_keys=False
+    ).strip()
 
 
 def _qos_sequence(profiles: Sequence[dict]) -> list[dict]:
@@ -96,10 +112,18 @@ class BagWriter:
         Uncompressed bytes per chunk; a file cut short keeps every completed chunk.
     """
 
-    def __init__(self, directory: str | os.PathLike[str], compression: str = "zstd", max_file_size: int = 0,
-                 max_file_duration: float = 0.0, chunk_size: int = 1 << 20) -> None:
+    def __init__(
+        self,
+        directory: str | os.PathLike[str],
+        compression: str = "zstd",
+        max_file_size: int = 0,
+        max_file_duration: float = 0.0,
+        chunk_size: int = 1 << 20,
+    ) -> None:
         if compression not in COMPRESSION:
-            raise BagError(f"compression: unknown {compression!r}; allowed: {', '.join(COMPRESSION)}")
+            raise BagError(
+                f"compression: unknown {compression!r}; allowed: {', '.join(COMPRESSION)}"
+            )
         if max_file_size < 0 or max_file_duration < 0:
             raise BagError("max_file_size and max_file_duration must be >= 0")
         self.directory = Path(directory)
@@ -125,7 +149,9 @@ class BagWriter:
             if not d.is_dir():
                 raise BagError(f"output {d} exists and is not a directory; nothing written")
             if any(d.iterdir()):
-                raise BagError(f"output directory {d} exists and is not empty; choose another (nothing overwritten)")
+                raise BagError(
+                    f"output directory {d} exists and is not empty; choose another (nothing overwritten)"
+                )
         try:
             d.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
@@ -139,7 +165,9 @@ class BagWriter:
             self._fh = open(path, "xb")
         except OSError as exc:
             raise BagError(f"cannot create {path}: {exc.strerror}") from None
-        self._writer = Writer(self._fh, chunk_size=self.chunk_size, compression=COMPRESSION[self.compression])
+        self._writer = Writer(
+            self._fh, chunk_size=self.chunk_size, compression=COMPRESSION[self.compression]
+        )
         self._writer.start(profile="ros2", library=f"rotor_sim {__version__} (mcap python)")
         self._channels = {}
         self._schemas: dict[str, int] = {}
@@ -151,20 +179,34 @@ class BagWriter:
         assert self._writer is not None
         if topic.type not in self._schemas:
             self._schemas[topic.type] = self._writer.register_schema(
-                name=topic.type, encoding="ros2msg", data=(topic.schema or msgdefs.definition(topic.type)).encode())
+                name=topic.type,
+                encoding="ros2msg",
+                data=(topic.schema or msgdefs.definition(topic.type)).encode(),
+            )
         self._channels[topic.name] = self._writer.register_channel(
-            topic=topic.name, message_encoding="cdr", schema_id=self._schemas[topic.type],
+            topic=topic.name,
+            message_encoding="cdr",
+            schema_id=self._schemas[topic.type],
             # as rosbag2 (Jazzy) writes: QoS profiles and the RIHS01 type hash
-            metadata={"offered_qos_profiles": dump_qos(topic.qos), "topic_type_hash": _type_hash(topic.type)})
+            metadata={
+                "offered_qos_profiles": dump_qos(topic.qos),
+                "topic_type_hash": _type_hash(topic.type),
+            },
+        )
 
     def _finish_file(self) -> None:
         if self._writer is None:
             return
         f = self.files[-1]
         # as rosbag2's mcap plugin: the BagMetadata encoding without its root key (ros_distro inside)
-        self._writer.add_metadata("rosbag2", {
-            "serialized_metadata": yaml.safe_dump(self._bag_info([f])["rosbag2_bagfile_information"], sort_keys=False),
-        })
+        self._writer.add_metadata(
+            "rosbag2",
+            {
+                "serialized_metadata": yaml.safe_dump(
+                    self._bag_info([f])["rosbag2_bagfile_information"], sort_keys=False
+                ),
+            },
+        )
         self._writer.finish()
         self._fh.flush()
         os.fsync(self._fh.fileno())
@@ -181,7 +223,9 @@ class BagWriter:
         self.counts[topic.name] = 0
         self._guard(lambda: self._register(topic))
 
-    def write(self, topic: str, data: bytes, log_time: int, publish_time: int | None = None) -> None:
+    def write(
+        self, topic: str, data: bytes, log_time: int, publish_time: int | None = None
+    ) -> None:
         """Append one serialized (CDR) message; times in ns.
 
         Raises
@@ -202,9 +246,15 @@ class BagWriter:
             f = self.files[-1]
         ch = self._channels[topic]
         # sequence 0, as rosbag2 Jazzy's mcap plugin writes (the publisher's own counter is not kept there)
-        self._guard(lambda: self._writer.add_message(ch, log_time=log_time, data=data,
-                                                    publish_time=publish_time if publish_time is not None else log_time,
-                                                    sequence=0))
+        self._guard(
+            lambda: self._writer.add_message(
+                ch,
+                log_time=log_time,
+                data=data,
+                publish_time=publish_time if publish_time is not None else log_time,
+                sequence=0,
+            )
+        )
         f.count += 1
         f.topic_counts[topic] = f.topic_counts.get(topic, 0) + 1
         f.start = log_time if f.start is None else min(f.start, log_time)
@@ -220,10 +270,15 @@ class BagWriter:
         try:
             action()
         except OSError as exc:
-            what = "disk full" if exc.errno in (errno.ENOSPC, errno.EFBIG, errno.EDQUOT) else exc.strerror
+            what = (
+                "disk full"
+                if exc.errno in (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
+                else exc.strerror
+            )
             self.failed = BagError(
                 f"cannot write {self.files[-1].path}: {what}; recording stopped. The bag keeps every message up to "
-                f"the last completed chunk: run 'python -m rotor_sim bag repair {self.directory}'")
+                f"the last completed chunk: run 'python -m rotor_sim bag repair {self.directory}'"
+            )
             raise self.failed from None
 
     def close(self) -> Path:
@@ -272,35 +327,54 @@ class BagWriter:
         for f in self.files:
             got = by_name.get(f.path.name)
             if got is not None:
-                f.count, f.topic_counts, f.start, f.end = got.messages, dict(got.topics), got.start, got.end
+                f.count, f.topic_counts, f.start, f.end = (
+                    got.messages,
+                    dict(got.topics),
+                    got.start,
+                    got.end,
+                )
 
     def _bag_info(self, files: list[_FileStats]) -> dict:
         starts = [f.start for f in files if f.start is not None]
         ends = [f.end for f in files if f.end is not None]
         start = min(starts) if starts else 0
         end = max(ends) if ends else 0
-        return {"rosbag2_bagfile_information": {
-            "version": METADATA_VERSION,
-            "storage_identifier": "mcap",
-            "duration": {"nanoseconds": end - start},
-            "starting_time": {"nanoseconds_since_epoch": start},
-            "message_count": sum(f.count for f in files),
-            "topics_with_message_count": [
-                {"topic_metadata": {"name": t.name, "type": t.type, "serialization_format": "cdr",
-                                    "offered_qos_profiles": _qos_sequence(t.qos),
-                                    "type_description_hash": _type_hash(t.type)},
-                 "message_count": sum(f.topic_counts.get(t.name, 0) for f in files)}
-                for t in self.topics.values()
-            ],
-            "compression_format": "",
-            "compression_mode": "",
-            "relative_file_paths": [f.path.name for f in files],
-            "files": [{"path": f.path.name, "starting_time": {"nanoseconds_since_epoch": f.start or 0},
-                       "duration": {"nanoseconds": (f.end or 0) - (f.start or 0)}, "message_count": f.count}
-                      for f in files],
-            "custom_data": {"writer": f"rotor_sim {__version__}"},
-            "ros_distro": ROS_DISTRO,
-        }}
+        return {
+            "rosbag2_bagfile_information": {
+                "version": METADATA_VERSION,
+                "storage_identifier": "mcap",
+                "duration": {"nanoseconds": end - start},
+                "starting_time": {"nanoseconds_since_epoch": start},
+                "message_count": sum(f.count for f in files),
+                "topics_with_message_count": [
+                    {
+                        "topic_metadata": {
+                            "name": t.name,
+                            "type": t.type,
+                            "serialization_format": "cdr",
+                            "offered_qos_profiles": _qos_sequence(t.qos),
+                            "type_description_hash": _type_hash(t.type),
+                        },
+                        "message_count": sum(f.topic_counts.get(t.name, 0) for f in files),
+                    }
+                    for t in self.topics.values()
+                ],
+                "compression_format": "",
+                "compression_mode": "",
+                "relative_file_paths": [f.path.name for f in files],
+                "files": [
+                    {
+                        "path": f.path.name,
+                        "starting_time": {"nanoseconds_since_epoch": f.start or 0},
+                        "duration": {"nanoseconds": (f.end or 0) - (f.start or 0)},
+                        "message_count": f.count,
+                    }
+                    for f in files
+                ],
+                "custom_data": {"writer": f"rotor_sim {__version__}"},
+                "ros_distro": ROS_DISTRO,
+            }
+        }
 
     def _write_metadata_yaml(self) -> None:
         tmp = self.directory / ".metadata.yaml.part"
@@ -312,9 +386,13 @@ class BagWriter:
             os.replace(tmp, self.directory / "metadata.yaml")
         except OSError as exc:
             tmp.unlink(missing_ok=True)
-            log.error("cannot write %s/metadata.yaml (%s): the .mcap files are the whole bag; "
-                      "'python -m rotor_sim bag repair %s' rebuilds it elsewhere", self.directory, exc.strerror,
-                      self.directory)
+            log.error(
+                "cannot write %s/metadata.yaml (%s): the .mcap files are the whole bag; "
+                "'python -m rotor_sim bag repair %s' rebuilds it elsewhere",
+                self.directory,
+                exc.strerror,
+                self.directory,
+            )
 
     def __enter__(self) -> "BagWriter":
         return self

@@ -82,7 +82,9 @@ class ProbeBlock:
 
 def pack(t: np.ndarray, x: np.ndarray, y: np.ndarray, phase: np.ndarray) -> bytes:
     """Point data of a block (``width * POINT_STEP`` bytes): rows of little-endian (t, x, y, phase)."""
-    pts = np.stack((t, x, y, phase), axis=1).astype("<f8", copy=False)  # C order: the POINT_DTYPE layout
+    pts = np.stack((t, x, y, phase), axis=1).astype(
+        "<f8", copy=False
+    )  # C order: the POINT_DTYPE layout
     if not np.isfinite(pts).all():
         raise BlockFormatError("refusing to pack non-finite samples")
     return pts.tobytes()
@@ -123,8 +125,8 @@ class _CdrLayout:
             body.extend(struct.pack("<I", 1))
         body.extend(b"\0")  # is_bigendian = false
         align(4)
-        self.middle = bytes(body[self.dims_at + 8:])  # fields .. is_bigendian and padding
-        self.frame = bytes(body[8:self.dims_at])
+        self.middle = bytes(body[self.dims_at + 8 :])  # fields .. is_bigendian and padding
+        self.frame = bytes(body[8 : self.dims_at])
 
 
 @functools.lru_cache(maxsize=64)
@@ -143,12 +145,28 @@ def serialize(block: ProbeBlock, frame_id: str) -> bytes:
     data = pack(block.t, block.x, block.y, block.phase)
     n = len(block)
     sec, nsec = ns_to_stamp(block.stamp_ns)
-    return b"".join((b"\x00\x01\x00\x00", struct.pack("<iI", sec, nsec), lay.frame, struct.pack("<II", 1, n),
-                     lay.middle, struct.pack("<III", POINT_STEP, POINT_STEP * n, len(data)), data, b"\x01"))
+    return b"".join(
+        (
+            b"\x00\x01\x00\x00",
+            struct.pack("<iI", sec, nsec),
+            lay.frame,
+            struct.pack("<II", 1, n),
+            lay.middle,
+            struct.pack("<III", POINT_STEP, POINT_STEP * n, len(data)),
+            data,
+            b"\x01",
+        )
+    )
 
 
-def unpack(data: bytes | bytearray | memoryview, fields: list[tuple[str, int, int]], point_step: int,
-           width: int, height: int = 1, is_bigendian: bool = False) -> np.ndarray:
+def unpack(
+    data: bytes | bytearray | memoryview,
+    fields: list[tuple[str, int, int]],
+    point_step: int,
+    width: int,
+    height: int = 1,
+    is_bigendian: bool = False,
+) -> np.ndarray:
     """Decode PointCloud2 point data into a structured array with :data:`FIELD_NAMES`.
 
     Parameters
@@ -168,22 +186,34 @@ def unpack(data: bytes | bytearray | memoryview, fields: list[tuple[str, int, in
         raise BlockFormatError("probe block fields must be FLOAT64")
     offsets = [by_name[n][0] for n in FIELD_NAMES]
     if not 0 < point_step <= MAX_POINT_STEP:
-        raise BlockFormatError(f"probe block point_step {point_step} is out of range (1 to {MAX_POINT_STEP})")
+        raise BlockFormatError(
+            f"probe block point_step {point_step} is out of range (1 to {MAX_POINT_STEP})"
+        )
     if any(not 0 <= off <= point_step - 8 for off in offsets):
-        raise BlockFormatError(f"probe block field offsets {offsets} do not fit in point_step {point_step}")
+        raise BlockFormatError(
+            f"probe block field offsets {offsets} do not fit in point_step {point_step}"
+        )
     if len(set(offsets)) != len(offsets):
         raise BlockFormatError(f"probe block fields overlap (offsets {offsets})")
     if width < 0 or height < 0:
         raise BlockFormatError(f"probe block width {width} and height {height} must be >= 0")
     n = width * height
     if n > MAX_BLOCK_SAMPLES:
-        raise BlockFormatError(f"probe block of {n} samples is larger than the limit {MAX_BLOCK_SAMPLES}")
+        raise BlockFormatError(
+            f"probe block of {n} samples is larger than the limit {MAX_BLOCK_SAMPLES}"
+        )
     buf = memoryview(data).cast("B") if not isinstance(data, (bytes, bytearray)) else data
     if len(buf) < n * point_step:
         raise BlockFormatError(f"probe block holds {len(buf)} bytes, expected {n * point_step}")
     order = ">" if is_bigendian else "<"
-    dtype = np.dtype({"names": list(FIELD_NAMES), "formats": [order + "f8"] * 4,
-                      "offsets": offsets, "itemsize": point_step})
+    dtype = np.dtype(
+        {
+            "names": list(FIELD_NAMES),
+            "formats": [order + "f8"] * 4,
+            "offsets": offsets,
+            "itemsize": point_step,
+        }
+    )
     return np.frombuffer(buf, dtype=dtype, count=n)
 
 

@@ -38,7 +38,9 @@ def table_path() -> Path:
         from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 
         try:
-            candidates.append(Path(get_package_share_directory("rotor_sim")) / "config" / TABLE_FILENAME)
+            candidates.append(
+                Path(get_package_share_directory("rotor_sim")) / "config" / TABLE_FILENAME
+            )
         except PackageNotFoundError:
             pass
     except ImportError:
@@ -98,7 +100,13 @@ class RunConfig:
             "duration": self.duration,
             "params": self.params.to_flat(),
             "overrides": dict(self.overrides),
-            "units": {"speed": "Hz", "supply_pressure": "Pa", "dt": "s", "duration": "s", "lengths": "m"},
+            "units": {
+                "speed": "Hz",
+                "supply_pressure": "Pa",
+                "dt": "s",
+                "duration": "s",
+                "lengths": "m",
+            },
         }
 
 
@@ -120,8 +128,14 @@ def load_table(path: str | os.PathLike[str] | None = None) -> dict[int, CaseData
     for number, body in raw["cases"].items():
         body = dict(body)
         try:
-            duration = {BearingModel.parse(k): check_value("duration", v, RUN_SETTINGS) for k, v in body.pop("duration").items()}
-            dt = {BearingModel.parse(k): check_value("dt", v, RUN_SETTINGS) for k, v in body.pop("dt").items()}
+            duration = {
+                BearingModel.parse(k): check_value("duration", v, RUN_SETTINGS)
+                for k, v in body.pop("duration").items()
+            }
+            dt = {
+                BearingModel.parse(k): check_value("dt", v, RUN_SETTINGS)
+                for k, v in body.pop("dt").items()
+            }
             params = RotorParams.from_flat({**defaults, **flatten_mapping(body)})
         except (ParameterError, KeyError, AttributeError) as exc:
             raise ParameterError(f"{p}: case {number}", str(exc)) from None
@@ -142,11 +156,15 @@ def load_params_file(path: str | os.PathLike[str]) -> dict[str, float]:
     except OSError as exc:
         raise ParameterError("--params", f"cannot read {path}: {exc.strerror}") from None
     except yaml.YAMLError as exc:
-        raise ParameterError("--params", f"{path} is not valid YAML: {str(exc).splitlines()[0]}") from None
+        raise ParameterError(
+            "--params", f"{path} is not valid YAML: {str(exc).splitlines()[0]}"
+        ) from None
     if raw is None:
         return {}
     if not isinstance(raw, Mapping):
-        raise ParameterError("--params", f"{path} must hold a mapping of parameter names to values")
+        raise ParameterError(
+            "--params", f"{path} must hold a mapping of parameter names to values"
+        )
     # ROS 2 parameter files: {node_name: {ros__parameters: {...}}}
     if len(raw) == 1:
         (only,) = raw.values()
@@ -172,7 +190,9 @@ def resolve_run(
     table = load_table() if table is None else table
     model = BearingModel.parse(bearing)
     if case not in table:
-        raise ParameterError("case", f"unknown case {case!r}; allowed: {', '.join(str(k) for k in sorted(table))}")
+        raise ParameterError(
+            "case", f"unknown case {case!r}; allowed: {', '.join(str(k) for k in sorted(table))}"
+        )
     data = table[case]
     physical: dict[str, float] = {}
     settings: dict[str, float] = {}

@@ -75,38 +75,85 @@ def build_parser() -> argparse.ArgumentParser:
     sim = sub.add_parser("simulate", help="integrate one case of Table 1 and write the trajectory")
     sim.add_argument("--case", type=int, required=True, help="Table 1 case, 1-5")
     sim.add_argument("--bearing", default="uncavitated", help="uncavitated (default) or cavitated")
-    sim.add_argument("--duration", type=_positive_float("--duration"), help="simulated time, s (default: the Table's)")
-    sim.add_argument("--dt", type=_positive_float("--dt"), help="RK4 step, s (default: the Table's)")
+    sim.add_argument(
+        "--duration",
+        type=_positive_float("--duration"),
+        help="simulated time, s (default: the Table's)",
+    )
+    sim.add_argument(
+        "--dt", type=_positive_float("--dt"), help="RK4 step, s (default: the Table's)"
+    )
     sim.add_argument(
         "--sample-rate",
         type=_positive_float("--sample-rate"),
         help=f"output rate, Hz; a whole number of steps (default: every step, at most {DEFAULT_MAX_SAMPLE_RATE:g} Hz)",
     )
-    sim.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="override a parameter (SI; speed in Hz)")
+    sim.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="override a parameter (SI; speed in Hz)",
+    )
     sim.add_argument("--params", metavar="FILE.yaml", help="YAML file of parameter overrides")
     sim.add_argument("--out", required=True, metavar="FILE.npz|FILE.csv", help="output file")
     sim.set_defaults(func=cmd_simulate)
 
-    an = sub.add_parser("analyze", help="spectra, 1X/2X vectors and whirl state of a recorded signal (JSON report)")
-    an.add_argument("file", help=".npz from simulate, .npz with t, x, y, phase and speed, or a bag")
-    an.add_argument("--window", type=_positive_float("--window"), default=1.0, help="window length, s (default 1)")
-    an.add_argument("--update-rate", type=_positive_float("--update-rate"), default=1.0,
-                    help="reports per second of signal, Hz (default 1)")
-    an.add_argument("--start", type=float, default=0.0, help="report windows ending after this time, s")
-    an.add_argument("--natural-frequency", type=_positive_float("--natural-frequency"),
-                    help="rotor natural frequency, Hz (default: from the file's parameters)")
-    an.add_argument("--clearance", type=_positive_float("--clearance"), help="radial clearance, m (default: from the file)")
-    an.add_argument("--speed", type=_positive_float("--speed"), help="running speed, Hz (default: from the keyphasor phase)")
+    an = sub.add_parser(
+        "analyze", help="spectra, 1X/2X vectors and whirl state of a recorded signal (JSON report)"
+    )
+    an.add_argument(
+        "file", help=".npz from simulate, .npz with t, x, y, phase and speed, or a bag"
+    )
+    an.add_argument(
+        "--window",
+        type=_positive_float("--window"),
+        default=1.0,
+        help="window length, s (default 1)",
+    )
+    an.add_argument(
+        "--update-rate",
+        type=_positive_float("--update-rate"),
+        default=1.0,
+        help="reports per second of signal, Hz (default 1)",
+    )
+    an.add_argument(
+        "--start", type=float, default=0.0, help="report windows ending after this time, s"
+    )
+    an.add_argument(
+        "--natural-frequency",
+        type=_positive_float("--natural-frequency"),
+        help="rotor natural frequency, Hz (default: from the file's parameters)",
+    )
+    an.add_argument(
+        "--clearance",
+        type=_positive_float("--clearance"),
+        help="radial clearance, m (default: from the file)",
+    )
+    an.add_argument(
+        "--speed",
+        type=_positive_float("--speed"),
+        help="running speed, Hz (default: from the keyphasor phase)",
+    )
     an.add_argument("--summary", action="store_true", help="leave the per-window features out")
     an.add_argument("--out", help="write the JSON report here instead of stdout")
     an.set_defaults(func=cmd_analyze)
 
-    pp = sub.add_parser("paper", help="reproduce Simulations 1-5 of the seed paper: figures, report.md, results.json")
+    pp = sub.add_parser(
+        "paper",
+        help="reproduce Simulations 1-5 of the seed paper: figures, report.md, results.json",
+    )
     pp.add_argument("--out", required=True, help="output directory")
-    pp.add_argument("--duration", type=_positive_float("--duration"), help="simulated time of every run, s (default: the Table's)")
+    pp.add_argument(
+        "--duration",
+        type=_positive_float("--duration"),
+        help="simulated time of every run, s (default: the Table's)",
+    )
     pp.add_argument("--jobs", type=int, help="worker processes (default: all cores)")
     pp.add_argument("--no-convergence", action="store_true", help="skip the half-step repeats")
-    pp.add_argument("--no-readings", action="store_true", help="skip the alternative reading of p0")
+    pp.add_argument(
+        "--no-readings", action="store_true", help="skip the alternative reading of p0"
+    )
     pp.set_defaults(func=cmd_paper)
 
     bg = sub.add_parser("bag", help="inspect or repair a rosbag2 MCAP bag")
@@ -114,7 +161,10 @@ def build_parser() -> argparse.ArgumentParser:
     bi = bsub.add_parser("info", help="topics, counts, duration and probe-stream gaps (JSON)")
     bi.add_argument("bag", help="bag directory or .mcap file")
     bi.set_defaults(func=cmd_bag_info)
-    br = bsub.add_parser("repair", help="copy every readable message of a bag cut mid-write into a new, complete bag")
+    br = bsub.add_parser(
+        "repair",
+        help="copy every readable message of a bag cut mid-write into a new, complete bag",
+    )
     br.add_argument("bag", help="bag directory or .mcap file")
     br.add_argument("--out", help="new bag directory (default: BAG-repaired); never overwritten")
     br.set_defaults(func=cmd_bag_repair)
@@ -132,11 +182,25 @@ def cmd_paper(args: argparse.Namespace) -> int:
 
     def progress(i: int, n: int, what: str) -> None:
         line = f"[{i}/{n}] {what}, {time.monotonic() - start:.0f} s"
-        print(("\r" + line.ljust(70)) if tty else line, end="" if tty and i < n else "\n", file=sys.stderr, flush=True)
+        print(
+            ("\r" + line.ljust(70)) if tty else line,
+            end="" if tty and i < n else "\n",
+            file=sys.stderr,
+            flush=True,
+        )
 
-    res = reproduce(Path(args.out), duration=args.duration, jobs=args.jobs,
-                    with_convergence=not args.no_convergence, with_readings=not args.no_readings, progress=progress)
-    print(f"wrote {args.out}/report.md, results.json and figures; {res['wall_time_s']:.1f} s", file=sys.stderr)
+    res = reproduce(
+        Path(args.out),
+        duration=args.duration,
+        jobs=args.jobs,
+        with_convergence=not args.no_convergence,
+        with_readings=not args.no_readings,
+        progress=progress,
+    )
+    print(
+        f"wrote {args.out}/report.md, results.json and figures; {res['wall_time_s']:.1f} s",
+        file=sys.stderr,
+    )
     return 0
 
 
@@ -151,8 +215,12 @@ def cmd_bag_info(args: argparse.Namespace) -> int:
         rep = bag.info(args.bag)
     print(json.dumps(clean_json(rep), indent=1, allow_nan=False, default=str))
     if not rep["integrity"]["ok"]:
-        print(f"bag info: {args.bag} is damaged: " + "; ".join(rep["integrity"]["problems"][:5])
-              + f"; 'python -m rotor_sim bag repair {args.bag}' copies what is readable", file=sys.stderr)
+        print(
+            f"bag info: {args.bag} is damaged: "
+            + "; ".join(rep["integrity"]["problems"][:5])
+            + f"; 'python -m rotor_sim bag repair {args.bag}' copies what is readable",
+            file=sys.stderr,
+        )
         return 1
     return 0
 
@@ -177,8 +245,13 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     from .analysis import AnalysisConfig
     from .report import analyze, load_signals
 
-    cfg = AnalysisConfig(window=args.window, update_rate=args.update_rate,
-                         natural_frequency=args.natural_frequency, clearance=args.clearance, speed=args.speed)
+    cfg = AnalysisConfig(
+        window=args.window,
+        update_rate=args.update_rate,
+        natural_frequency=args.natural_frequency,
+        clearance=args.clearance,
+        speed=args.speed,
+    )
     cfg.validate()
     with _file_access(args.file):
         signals = load_signals(args.file)
@@ -214,7 +287,12 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     stride = steps_per_sample(cfg.dt, args.sample_rate, DEFAULT_MAX_SAMPLE_RATE)
     n_steps = int(round(cfg.duration / cfg.dt))
     log.info(
-        "case %s %s: %d RK4 steps of %g s, a sample every %d steps", cfg.case, cfg.bearing.value, n_steps, cfg.dt, stride
+        "case %s %s: %d RK4 steps of %g s, a sample every %d steps",
+        cfg.case,
+        cfg.bearing.value,
+        n_steps,
+        cfg.dt,
+        stride,
     )
     bar = ProgressBar(f"case {cfg.case} {cfg.bearing.value}")
     try:
@@ -226,13 +304,30 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         sample_rate=1.0 / (stride * cfg.dt),
         steps_per_sample=stride,
         status="ok" if samples.error is None else "stopped",
-        columns_units={"t": "s", "xc": "m", "yc": "m", "xj": "m", "yj": "m", "vxc": "m/s", "vyc": "m/s", "theta": "rad", "omega": "rad/s"},
+        columns_units={
+            "t": "s",
+            "xc": "m",
+            "yc": "m",
+            "xj": "m",
+            "yj": "m",
+            "vxc": "m/s",
+            "vyc": "m/s",
+            "theta": "rad",
+            "omega": "rad/s",
+        },
     )
     if samples.error is not None:
-        meta["error"] = {"message": str(samples.error), "time": samples.error.time, "eccentricity": samples.error.eccentricity}
+        meta["error"] = {
+            "message": str(samples.error),
+            "time": samples.error.time,
+            "eccentricity": samples.error.eccentricity,
+        }
     path = write_samples(args.out, samples, meta)
     if samples.error is not None:
-        print(f"rotor_sim simulate: error: {samples.error}; wrote the {len(samples)} samples before it to {path}", file=sys.stderr)
+        print(
+            f"rotor_sim simulate: error: {samples.error}; wrote the {len(samples)} samples before it to {path}",
+            file=sys.stderr,
+        )
         return EXIT_SIMULATION
     log.info("wrote %d samples to %s", len(samples), path)
     return 0
@@ -246,7 +341,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{exc}", file=sys.stderr)
         return EXIT_USAGE
     logging.basicConfig(
-        level=logging.DEBUG if args.verbose else logging.INFO, format="%(name)s: %(message)s", stream=sys.stderr
+        level=logging.DEBUG if args.verbose else logging.INFO,
+        format="%(name)s: %(message)s",
+        stream=sys.stderr,
     )
     try:
         return int(args.func(args) or 0)

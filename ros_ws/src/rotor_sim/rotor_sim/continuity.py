@@ -91,7 +91,9 @@ class StreamContinuity:
         """
         all_new = np.ones(t_ns.shape, dtype=bool)
         if t_ns.size == 0:
-            return Continuation(Verdict.FIRST if self.last_ns is None else Verdict.CONTIGUOUS, all_new)
+            return Continuation(
+                Verdict.FIRST if self.last_ns is None else Verdict.CONTIGUOUS, all_new
+            )
         key = (round(float(t_ns[0]) / period_ns), t_ns.size, hash(data))
         verdict, keep, missing = Verdict.CONTIGUOUS, all_new, 0.0
         if self.last_ns is None:

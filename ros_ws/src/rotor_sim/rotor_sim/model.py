@@ -201,14 +201,35 @@ def fluid_force(xj, yj, vxj, vyj, omega, model, coef, c, supply_force):
     velocity ``vxj, vyj`` (m/s).  Returns ``(Fx, Fy)`` in N, or NaNs when the
     journal is at the wall (callers in the core never pass such a state).
     """
-    f0x, f0y, dxx, dxy, dyx, dyy, eps2 = film_coefficients(xj, yj, omega, model, coef, c, supply_force)
+    f0x, f0y, dxx, dxy, dyx, dyy, eps2 = film_coefficients(
+        xj, yj, omega, model, coef, c, supply_force
+    )
     if eps2 >= 1.0:
         return math.nan, math.nan
     return f0x + dxx * vxj + dxy * vyj, f0y + dyx * vxj + dyy * vyj
 
 
 @njit(cache=True, inline="always")
-def _rhs(xc, vxc, yc, vyc, xj, yj, theta, omega, alpha, model, m, k, mu_u, coef, c, supply_force, weight, wall2):
+def _rhs(
+    xc,
+    vxc,
+    yc,
+    vyc,
+    xj,
+    yj,
+    theta,
+    omega,
+    alpha,
+    model,
+    m,
+    k,
+    mu_u,
+    coef,
+    c,
+    supply_force,
+    weight,
+    wall2,
+):
     """Right-hand side of Eqs. (10)-(13) at shaft angle ``theta`` (rad).
 
     Takes scalars, not the packed array: :func:`rk4_integrate` unpacks the
@@ -224,7 +245,9 @@ def _rhs(xc, vxc, yc, vyc, xj, yj, theta, omega, alpha, model, m, k, mu_u, coef,
     w2 = omega * omega
     ax = (-sx + mu_u * (w2 * s - alpha * co)) / m
     ay = (-sy - mu_u * (w2 * co + alpha * s) - weight) / m
-    f0x, f0y, dxx, dxy, dyx, dyy, eps2 = film_coefficients(xj, yj, omega, model, coef, c, supply_force)
+    f0x, f0y, dxx, dxy, dyx, dyy, eps2 = film_coefficients(
+        xj, yj, omega, model, coef, c, supply_force
+    )
     if eps2 >= wall2:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
     # Eqs. (12)-(13): f0 + D v = -k (r_c - r_j)
@@ -237,7 +260,9 @@ def _rhs(xc, vxc, yc, vyc, xj, yj, theta, omega, alpha, model, m, k, mu_u, coef,
 
 
 @njit(cache=True)
-def rk4_integrate(y, p, t_origin, i0, n_steps, dt, t_ref, theta_ref, omega_ref, alpha, stride, out, out_t):
+def rk4_integrate(
+    y, p, t_origin, i0, n_steps, dt, t_ref, theta_ref, omega_ref, alpha, stride, out, out_t
+):
     """Advance ``y`` by up to ``n_steps`` classical RK4 steps (the paper's ode4).
 
     Parameters
@@ -313,25 +338,90 @@ def rk4_integrate(y, p, t_origin, i0, n_steps, dt, t_ref, theta_ref, omega_ref, 
         w2 = omega_ref + alpha * tau_m
         w4 = omega_ref + alpha * tau_e
         k10, k11, k12, k13, k14, k15, ok = _rhs(
-            y0, y1, y2, y3, y4, y5, th1, w1, alpha, model, m, k, mu_u, coef, c, supply_force, weight, wall2
+            y0,
+            y1,
+            y2,
+            y3,
+            y4,
+            y5,
+            th1,
+            w1,
+            alpha,
+            model,
+            m,
+            k,
+            mu_u,
+            coef,
+            c,
+            supply_force,
+            weight,
+            wall2,
         )
         if not ok:
             return STATUS_WALL, n, written
         k20, k21, k22, k23, k24, k25, ok = _rhs(
-            y0 + h2 * k10, y1 + h2 * k11, y2 + h2 * k12, y3 + h2 * k13, y4 + h2 * k14, y5 + h2 * k15,
-            th2, w2, alpha, model, m, k, mu_u, coef, c, supply_force, weight, wall2,
+            y0 + h2 * k10,
+            y1 + h2 * k11,
+            y2 + h2 * k12,
+            y3 + h2 * k13,
+            y4 + h2 * k14,
+            y5 + h2 * k15,
+            th2,
+            w2,
+            alpha,
+            model,
+            m,
+            k,
+            mu_u,
+            coef,
+            c,
+            supply_force,
+            weight,
+            wall2,
         )
         if not ok:
             return STATUS_WALL, n, written
         k30, k31, k32, k33, k34, k35, ok = _rhs(
-            y0 + h2 * k20, y1 + h2 * k21, y2 + h2 * k22, y3 + h2 * k23, y4 + h2 * k24, y5 + h2 * k25,
-            th2, w2, alpha, model, m, k, mu_u, coef, c, supply_force, weight, wall2,
+            y0 + h2 * k20,
+            y1 + h2 * k21,
+            y2 + h2 * k22,
+            y3 + h2 * k23,
+            y4 + h2 * k24,
+            y5 + h2 * k25,
+            th2,
+            w2,
+            alpha,
+            model,
+            m,
+            k,
+            mu_u,
+            coef,
+            c,
+            supply_force,
+            weight,
+            wall2,
         )
         if not ok:
             return STATUS_WALL, n, written
         k40, k41, k42, k43, k44, k45, ok = _rhs(
-            y0 + h * k30, y1 + h * k31, y2 + h * k32, y3 + h * k33, y4 + h * k34, y5 + h * k35,
-            th4, w4, alpha, model, m, k, mu_u, coef, c, supply_force, weight, wall2,
+            y0 + h * k30,
+            y1 + h * k31,
+            y2 + h * k32,
+            y3 + h * k33,
+            y4 + h * k34,
+            y5 + h * k35,
+            th4,
+            w4,
+            alpha,
+            model,
+            m,
+            k,
+            mu_u,
+            coef,
+            c,
+            supply_force,
+            weight,
+            wall2,
         )
         if not ok:
             return STATUS_WALL, n, written

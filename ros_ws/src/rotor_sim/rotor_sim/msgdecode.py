@@ -35,7 +35,9 @@ class MessageDecoder:
         if fn is None:
             text = schema or msgdefs.definition(type_name)
             # the factory caches by schema id: one id per (type, text)
-            schema_rec = Schema(id=len(self._decoders) + 1, name=type_name, encoding="ros2msg", data=text.encode())
+            schema_rec = Schema(
+                id=len(self._decoders) + 1, name=type_name, encoding="ros2msg", data=text.encode()
+            )
             fn = self._factory.decoder_for("cdr", schema_rec)
             if fn is None:
                 raise MessageDecodeError(f"no decoder for {type_name}")
@@ -43,7 +45,9 @@ class MessageDecoder:
         try:
             return fn(data)
         except Exception as exc:  # noqa: BLE001 - truncated or garbage CDR raises anything
-            raise MessageDecodeError(f"{type_name} does not decode ({type(exc).__name__}: {exc})") from None
+            raise MessageDecodeError(
+                f"{type_name} does not decode ({type(exc).__name__}: {exc})"
+            ) from None
 
     def probe_block(self, data: bytes, schema: str = "") -> ProbeBlock:
         """A serialized ``sensor_msgs/PointCloud2`` probe block as arrays (raises BlockFormatError)."""
@@ -51,14 +55,35 @@ class MessageDecoder:
             m = self.decode("sensor_msgs/msg/PointCloud2", data, schema)
         except MessageDecodeError as exc:
             raise BlockFormatError(str(exc)) from None
-        pts = unpack(m.data, [(f.name, f.offset, f.datatype) for f in m.fields], m.point_step, m.width, m.height,
-                     m.is_bigendian)
-        return ProbeBlock(stamp_to_ns(m.header.stamp.sec, m.header.stamp.nanosec), pts["t"].copy(), pts["x"].copy(),
-                          pts["y"].copy(), pts["phase"].copy(), m.header.frame_id)
+        pts = unpack(
+            m.data,
+            [(f.name, f.offset, f.datatype) for f in m.fields],
+            m.point_step,
+            m.width,
+            m.height,
+            m.is_bigendian,
+        )
+        return ProbeBlock(
+            stamp_to_ns(m.header.stamp.sec, m.header.stamp.nanosec),
+            pts["t"].copy(),
+            pts["x"].copy(),
+            pts["y"].copy(),
+            pts["phase"].copy(),
+            m.header.frame_id,
+        )
 
     def diagnostics(self, data: bytes, schema: str = "") -> list[dict]:
         """A serialized ``diagnostic_msgs/DiagnosticArray`` as ``[{level, name, message, hardware_id, values}]``."""
         m = self.decode("diagnostic_msgs/msg/DiagnosticArray", data, schema)
-        return [{"level": s.level if isinstance(s.level, int) else int.from_bytes(bytes(s.level), "little"),
-                 "name": s.name, "message": s.message, "hardware_id": s.hardware_id,
-                 "values": {kv.key: kv.value for kv in s.values}} for s in m.status]
+        return [
+            {
+                "level": s.level
+                if isinstance(s.level, int)
+                else int.from_bytes(bytes(s.level), "little"),
+                "name": s.name,
+                "message": s.message,
+                "hardware_id": s.hardware_id,
+                "values": {kv.key: kv.value for kv in s.values},
+            }
+            for s in m.status
+        ]

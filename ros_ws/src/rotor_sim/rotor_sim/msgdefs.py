@@ -17,8 +17,21 @@ from pathlib import Path
 from .errors import RotorSimError
 
 PRIMITIVES = {
-    "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32", "uint32",
-    "int64", "uint64", "string", "wstring",
+    "bool",
+    "byte",
+    "char",
+    "float32",
+    "float64",
+    "int8",
+    "uint8",
+    "int16",
+    "uint16",
+    "int32",
+    "uint32",
+    "int64",
+    "uint64",
+    "string",
+    "wstring",
 }
 SEPARATOR = "=" * 80
 
@@ -28,7 +41,9 @@ class MessageDefinitionError(RotorSimError):
 
 
 def _share_dirs() -> list[Path]:
-    dirs = [Path(p) / "share" for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    dirs = [
+        Path(p) / "share" for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p
+    ]
     dirs.append(Path(sys.prefix) / "share")
     dirs.append(Path("/opt/ros/jazzy/share"))
     return dirs
@@ -39,7 +54,9 @@ def _find(pkg: str, name: str, suffix: str) -> Path:
         f = d / pkg / "msg" / f"{name}{suffix}"
         if f.is_file():
             return f
-    raise MessageDefinitionError(f"cannot find {pkg}/msg/{name}{suffix} in {', '.join(map(str, _share_dirs()))}")
+    raise MessageDefinitionError(
+        f"cannot find {pkg}/msg/{name}{suffix} in {', '.join(map(str, _share_dirs()))}"
+    )
 
 
 def _split(typename: str) -> tuple[str, str]:
@@ -90,7 +107,9 @@ def definition(typename: str) -> str:
     parts = [main.rstrip("\n")]
     for dep in seen:
         dp, dn = _split(dep)
-        parts.append(f"{SEPARATOR}\nMSG: {dp}/{dn}\n" + _find(dp, dn, ".msg").read_text().rstrip("\n"))
+        parts.append(
+            f"{SEPARATOR}\nMSG: {dp}/{dn}\n" + _find(dp, dn, ".msg").read_text().rstrip("\n")
+        )
     return "\n".join(parts) + "\n"
 
 

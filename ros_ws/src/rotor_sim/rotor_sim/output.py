@@ -42,17 +42,25 @@ def sample_columns(samples: Samples) -> dict[str, np.ndarray]:
     }
 
 
-def _write_npz(fh: io.BufferedWriter, columns: Mapping[str, np.ndarray], metadata: Mapping[str, Any]) -> None:
+def _write_npz(
+    fh: io.BufferedWriter, columns: Mapping[str, np.ndarray], metadata: Mapping[str, Any]
+) -> None:
     arrays = {k: np.ascontiguousarray(v, dtype=np.float64) for k, v in columns.items()}
     # Metadata as a JSON string in a 0-d unicode array: loads without pickle.
     arrays["metadata"] = np.array(json.dumps(metadata, sort_keys=True))
-    speed = metadata.get("params", {}).get("speed") if isinstance(metadata.get("params"), Mapping) else None
+    speed = (
+        metadata.get("params", {}).get("speed")
+        if isinstance(metadata.get("params"), Mapping)
+        else None
+    )
     if speed is not None:
         arrays["speed"] = np.array(float(speed))  # Hz, for analysers that only want the speed
     np.savez(fh, **arrays)
 
 
-def _write_csv(fh: io.BufferedWriter, columns: Mapping[str, np.ndarray], metadata: Mapping[str, Any]) -> None:
+def _write_csv(
+    fh: io.BufferedWriter, columns: Mapping[str, np.ndarray], metadata: Mapping[str, Any]
+) -> None:
     text = io.TextIOWrapper(fh, encoding="utf-8", newline="\n")
     text.write("# rotor_sim metadata: " + json.dumps(metadata, sort_keys=True) + "\n")
     text.write(",".join(columns) + "\n")
@@ -62,7 +70,9 @@ def _write_csv(fh: io.BufferedWriter, columns: Mapping[str, np.ndarray], metadat
     text.detach()
 
 
-def write_samples(path: str | os.PathLike[str], samples: Samples, metadata: Mapping[str, Any]) -> Path:
+def write_samples(
+    path: str | os.PathLike[str], samples: Samples, metadata: Mapping[str, Any]
+) -> Path:
     """Write ``samples`` and ``metadata`` to ``path`` (``.npz`` or ``.csv``).
 
     Raises
@@ -119,7 +129,9 @@ def read_samples(path: str | os.PathLike[str]) -> tuple[dict[str, np.ndarray], d
         return cols, meta
     with open(p, encoding="utf-8") as fh:
         first = fh.readline()
-        meta = json.loads(first.split(":", 1)[1]) if first.startswith("# rotor_sim metadata:") else {}
+        meta = (
+            json.loads(first.split(":", 1)[1]) if first.startswith("# rotor_sim metadata:") else {}
+        )
         header = fh.readline().strip().split(",") if meta else first.strip().split(",")
         data = np.loadtxt(fh, delimiter=",", ndmin=2)
     return {name: data[:, i] for i, name in enumerate(header)}, meta

@@ -32,7 +32,9 @@ class BearingModel(str, enum.Enum):
             return cls(str(value).strip().lower())
         except ValueError:
             allowed = ", ".join(m.value for m in cls)
-            raise ParameterError("bearing", f"unknown bearing model {value!r}; allowed: {allowed}") from None
+            raise ParameterError(
+                "bearing", f"unknown bearing model {value!r}; allowed: {allowed}"
+            ) from None
 
 
 @dataclass(frozen=True)
@@ -45,7 +47,9 @@ class ParamSpec:
     allowed: str
 
 
-def _range(lo: float, hi: float, lo_open: bool = False, zero_ok: bool = False) -> tuple[Callable[[float], bool], str]:
+def _range(
+    lo: float, hi: float, lo_open: bool = False, zero_ok: bool = False
+) -> tuple[Callable[[float], bool], str]:
     """A check and its text for ``lo < v <= hi`` (``lo_open``) or ``lo <= v <= hi``; optionally also exactly 0."""
 
     def check(v: float) -> bool:
@@ -55,7 +59,9 @@ def _range(lo: float, hi: float, lo_open: bool = False, zero_ok: bool = False) -
     return check, (f"0 or in {text}" if zero_ok else f"in {text}")
 
 
-def spec(unit: str, description: str, lo: float, hi: float, lo_open: bool = False, zero_ok: bool = False) -> ParamSpec:
+def spec(
+    unit: str, description: str, lo: float, hi: float, lo_open: bool = False, zero_ok: bool = False
+) -> ParamSpec:
     """A :class:`ParamSpec` for a closed (or left-open) range, optionally admitting exactly 0."""
     check, allowed = _range(lo, hi, lo_open, zero_ok)
     return ParamSpec(unit, description, check, allowed)
@@ -65,7 +71,9 @@ def spec(unit: str, description: str, lo: float, hi: float, lo_open: bool = Fals
 # narrow enough that no output of the model or the probe can overflow to inf/NaN.
 #: Every physical parameter a user can set, with its unit and range.
 PARAMETERS: dict[str, ParamSpec] = {
-    "mass": spec("kg", "disc mass per bearing (the Table's m; the disc is 2m)", 0.0, 1e6, lo_open=True),
+    "mass": spec(
+        "kg", "disc mass per bearing (the Table's m; the disc is 2m)", 0.0, 1e6, lo_open=True
+    ),
     "stiffness": spec("N/m", "shaft flexural stiffness k", 0.0, 1e12, lo_open=True),
     "unbalance": spec("m", "disc static unbalance u (eccentricity of the mass centre)", 0.0, 1e-2),
     "journal_radius": spec("m", "journal radius R", 0.0, 10.0, lo_open=True),
@@ -75,8 +83,13 @@ PARAMETERS: dict[str, ParamSpec] = {
     "clearance": spec("m", "radial bearing clearance c", 0.0, 1e-2, lo_open=True),
     "supply_pressure": spec("Pa", "oil supply pressure p0 (cavitated model only)", 0.0, 1e8),
     "gravity": spec("m/s^2", "gravitational acceleration g (W = mass * gravity)", -100.0, 100.0),
-    "wall_eccentricity": spec("1", "eccentricity ratio at which the journal counts as touching the wall",
-                               0.0, 1.0, lo_open=True),
+    "wall_eccentricity": spec(
+        "1",
+        "eccentricity ratio at which the journal counts as touching the wall",
+        0.0,
+        1.0,
+        lo_open=True,
+    ),
     "initial.xc": spec("m", "initial disc centre x", -1.0, 1.0),
     "initial.vxc": spec("m/s", "initial disc centre x velocity", -100.0, 100.0),
     "initial.yc": spec("m", "initial disc centre y", -1.0, 1.0),
@@ -94,12 +107,15 @@ RUN_SETTINGS: dict[str, ParamSpec] = {
 
 #: Settings the simulator changes at run time that are not physical parameters.
 RUNTIME_SETTINGS: dict[str, ParamSpec] = {
-    "speed_ramp_rate": spec("Hz/s", "rate of runtime speed changes (0 = step)", 1e-3, 1e4, zero_ok=True),
+    "speed_ramp_rate": spec(
+        "Hz/s", "rate of runtime speed changes (0 = step)", 1e-3, 1e4, zero_ok=True
+    ),
 }
 
 
-def check_value(name: str, value: Any, specs: Mapping[str, ParamSpec] | None = None,
-                label: str | None = None) -> float:
+def check_value(
+    name: str, value: Any, specs: Mapping[str, ParamSpec] | None = None, label: str | None = None
+) -> float:
     """Convert ``value`` to float and check it against the range of ``name``.
 
     Parameters
@@ -220,7 +236,12 @@ class RotorParams:
     @property
     def bearing_coefficient(self) -> float:
         """mu R L (L/c)^2, the factor in front of Eqs. (4)-(7), N s."""
-        return self.viscosity * self.journal_radius * self.bearing_length * (self.bearing_length / self.clearance) ** 2
+        return (
+            self.viscosity
+            * self.journal_radius
+            * self.bearing_length
+            * (self.bearing_length / self.clearance) ** 2
+        )
 
     @property
     def supply_force(self) -> float:
@@ -246,7 +267,9 @@ class RotorParams:
         missing = [n for n in PARAMETERS if n not in values and n not in _OPTIONAL]
         if missing:
             raise ParameterError(missing[0], "missing (no value from the case or the overrides)")
-        init = InitialState(**{k.split(".", 1)[1]: v for k, v in values.items() if k.startswith("initial.")})
+        init = InitialState(
+            **{k.split(".", 1)[1]: v for k, v in values.items() if k.startswith("initial.")}
+        )
         kwargs = {k: v for k, v in values.items() if not k.startswith("initial.")}
         params = cls(initial=init, **kwargs)
         params.validate()
@@ -278,11 +301,17 @@ class RotorParams:
             raise ParameterError(
                 "initial.yj",
                 f"initial journal eccentricity |(xj, yj)| = {e0:g} m must be < clearance = {self.clearance:g} m"
-                + ("" if self.wall_eccentricity == 1.0 else f" x wall_eccentricity = {self.wall_eccentricity:g}"),
+                + (
+                    ""
+                    if self.wall_eccentricity == 1.0
+                    else f" x wall_eccentricity = {self.wall_eccentricity:g}"
+                ),
             )
 
 
-_OPTIONAL = {"supply_pressure", "gravity", "wall_eccentricity"} | {n for n in PARAMETERS if n.startswith("initial.")}
+_OPTIONAL = {"supply_pressure", "gravity", "wall_eccentricity"} | {
+    n for n in PARAMETERS if n.startswith("initial.")
+}
 
 
 def parse_assignment(text: str) -> tuple[str, float]:

@@ -56,12 +56,23 @@ def run_figures(s, cfg, out: Path, key: str, steady: slice) -> list[str]:
     files.append(_save(fig, out / f"{key}_waveforms.png"))
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 5))
-    for ax, (xn, yn, what) in zip(axes, (("xc", "yc", "disc centre"), ("xj", "yj", "journal centre"))):
+    for ax, (xn, yn, what) in zip(
+        axes, (("xc", "yc", "disc centre"), ("xj", "yj", "journal centre"))
+    ):
         first, last = _first(len(s)), _last(len(s))
-        ax.plot(s.column(xn)[first] * um, s.column(yn)[first] * um, lw=0.4, color="0.6",
-                label=f"start ({t[first][-1] - t[0]:.3g} s)")
-        ax.plot(s.column(xn)[last] * um, s.column(yn)[last] * um, lw=0.6,
-                label=f"end ({t[-1] - t[last][0]:.3g} s)")
+        ax.plot(
+            s.column(xn)[first] * um,
+            s.column(yn)[first] * um,
+            lw=0.4,
+            color="0.6",
+            label=f"start ({t[first][-1] - t[0]:.3g} s)",
+        )
+        ax.plot(
+            s.column(xn)[last] * um,
+            s.column(yn)[last] * um,
+            lw=0.6,
+            label=f"end ({t[-1] - t[last][0]:.3g} s)",
+        )
         if what.startswith("journal"):
             a = np.linspace(0, 2 * np.pi, 400)
             c = cfg.params.clearance * um
@@ -76,8 +87,12 @@ def run_figures(s, cfg, out: Path, key: str, steady: slice) -> list[str]:
 
     fig, axes = plt.subplots(2, 2, figsize=(10, 8))
     dt = float(np.median(np.diff(t[:100])))
-    pairs = (("xc", s.column("vxc")), ("yc", s.column("vyc")),
-             ("xj", np.gradient(s.column("xj"), dt)), ("yj", np.gradient(s.column("yj"), dt)))
+    pairs = (
+        ("xc", s.column("vxc")),
+        ("yc", s.column("vyc")),
+        ("xj", np.gradient(s.column("xj"), dt)),
+        ("yj", np.gradient(s.column("yj"), dt)),
+    )
     last = _last(len(s))
     for ax, (name, v) in zip(axes.flat, pairs):
         ax.plot(s.column(name)[last] * um, v[last] * 1e3, lw=0.4)
@@ -89,10 +104,13 @@ def run_figures(s, cfg, out: Path, key: str, steady: slice) -> list[str]:
     fig, axes = plt.subplots(2, 1, figsize=(10, 7))
     fs = 1.0 / dt
     fmax = min(fs / 2, max(3 * cfg.params.speed, 1.3 * cfg.params.natural_frequency, 10.0))
-    for ax, names, what in ((axes[0], ("xc", "yc"), "disc centre"), (axes[1], ("xj", "yj"), "journal centre")):
+    for ax, names, what in (
+        (axes[0], ("xc", "yc"), "disc centre"),
+        (axes[1], ("xj", "yj"), "journal centre"),
+    ):
         for name in names:
             x = s.column(name)[steady]
-            x = x[len(x) % 2048:] if len(x) > 8192 else x  # FFT-friendly length
+            x = x[len(x) % 2048 :] if len(x) > 8192 else x  # FFT-friendly length
             w = hann(len(x))
             p = np.abs(np.fft.rfft((x - x.mean()) * w)) ** 2
             f = np.fft.rfftfreq(len(x), dt)

@@ -79,12 +79,16 @@ class ProbeConfig:
             value = getattr(self, name)
             if name == "seed":
                 if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value < 2**63:
-                    raise ParameterError("probe.seed", f"{value!r} is out of range: must be an integer {spec.allowed}")
+                    raise ParameterError(
+                        "probe.seed",
+                        f"{value!r} is out of range: must be an integer {spec.allowed}",
+                    )
                 continue
             check_value(name, value, PROBE_SETTINGS, label=f"probe.{name}")
         if abs(math.sin(math.radians(self.y_angle - self.x_angle))) < 1e-3:
             raise ParameterError(
-                "probe.y_angle", f"X and Y probes at {self.x_angle:g} and {self.y_angle:g} deg are parallel; they must differ"
+                "probe.y_angle",
+                f"X and Y probes at {self.x_angle:g} and {self.y_angle:g} deg are parallel; they must differ",
             )
 
     @property
@@ -119,7 +123,9 @@ class ProbePair:
         config.validate()
         self.config = config
 
-    def read(self, x: np.ndarray, y: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def read(
+        self, x: np.ndarray, y: np.ndarray, theta: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Probe readings for displacements ``x, y`` (m) at shaft angles ``theta`` (rad)."""
         c = self.config
         out = []

@@ -63,10 +63,14 @@ class ProbeTrack:
     def summary(self) -> dict:
         """The track in ``bag info`` form."""
         return {
-            "samples": int(self.t.size), "sample_rate_hz": self.sample_rate,
-            "from_s": float(self.t[0]) if self.t.size else None, "to_s": float(self.t[-1]) if self.t.size else None,
+            "samples": int(self.t.size),
+            "sample_rate_hz": self.sample_rate,
+            "from_s": float(self.t[0]) if self.t.size else None,
+            "to_s": float(self.t[-1]) if self.t.size else None,
             "gaps": [{"after_s": a, "before_s": b, "missing_s": b - a} for a, b in self.gaps],
-            "duplicates": self.duplicates, "restarts_s": self.restarts, "malformed_blocks": self.malformed,
+            "duplicates": self.duplicates,
+            "restarts_s": self.restarts,
+            "malformed_blocks": self.malformed,
         }
 
 
@@ -104,7 +108,9 @@ class TrackBuilder:
                 return
             self.period_ns = float(np.median(np.diff(block.t))) * 1e9
             if not self.period_ns > 0:
-                self.malformed.append(f"block at {block.stamp_ns * 1e-9:.6g} s: sample times do not increase")
+                self.malformed.append(
+                    f"block at {block.stamp_ns * 1e-9:.6g} s: sample times do not increase"
+                )
                 self.period_ns = None
                 return
         t_ns = block.stamp_ns + np.round(block.t * 1e9)
@@ -120,8 +126,14 @@ class TrackBuilder:
             return
         if c.verdict is Verdict.OVERLAP:
             self.duplicates += 1
-            block = ProbeBlock(block.stamp_ns, block.t[c.keep], block.x[c.keep], block.y[c.keep], block.phase[c.keep],
-                               block.frame_id)
+            block = ProbeBlock(
+                block.stamp_ns,
+                block.t[c.keep],
+                block.x[c.keep],
+                block.y[c.keep],
+                block.phase[c.keep],
+                block.frame_id,
+            )
         if c.verdict is Verdict.GAP and self.last is not None:
             self.gaps.append((self.last, float(block.times[0])))
         times = block.times
@@ -132,12 +144,26 @@ class TrackBuilder:
             self.blocks.append(block)
 
     def track(self) -> ProbeTrack:
-        cat = lambda key: (np.concatenate([getattr(b, key) for b in self.blocks])  # noqa: E731
-                           if self.blocks else np.empty(0))
+        cat = lambda key: (
+            np.concatenate([getattr(b, key) for b in self.blocks])  # noqa: E731
+            if self.blocks
+            else np.empty(0)
+        )
         t = np.concatenate([b.times for b in self.blocks]) if self.blocks else np.empty(0)
         rate = 1e9 / self.period_ns if self.period_ns else float("nan")
-        tr = ProbeTrack(self.topic, t, cat("x"), cat("y"), cat("phase"), self.gaps, self.duplicates, self.restarts,
-                        self.malformed, rate, self.blocks)
+        tr = ProbeTrack(
+            self.topic,
+            t,
+            cat("x"),
+            cat("y"),
+            cat("phase"),
+            self.gaps,
+            self.duplicates,
+            self.restarts,
+            self.malformed,
+            rate,
+            self.blocks,
+        )
         if not self.keep:
             tr.t = np.empty(0)
         return tr

@@ -75,8 +75,16 @@ def _brief(obj: object) -> str:
 
 def _describe(a: np.ndarray) -> str:
     """What an array holds, for a message: ``text (<U5)``, ``complex numbers (complex128)``."""
-    kinds = {"U": "text", "S": "bytes", "b": "booleans", "c": "complex numbers", "O": "Python objects",
-             "V": "structured records", "M": "dates", "m": "time deltas"}
+    kinds = {
+        "U": "text",
+        "S": "bytes",
+        "b": "booleans",
+        "c": "complex numbers",
+        "O": "Python objects",
+        "V": "structured records",
+        "M": "dates",
+        "m": "time deltas",
+    }
     return f"{kinds.get(a.dtype.kind, 'values')} ({a.dtype})"
 
 
@@ -94,8 +102,10 @@ def _open_npz(path: Path) -> np.lib.npyio.NpzFile:
     if not head:
         raise InputError(f"{path}: empty file, not an .npz archive")
     if head.startswith(_NPY_MAGIC):
-        raise InputError(f"{path}: a single .npy array, not an .npz archive of named arrays "
-                         "(np.savez writes one)")
+        raise InputError(
+            f"{path}: a single .npy array, not an .npz archive of named arrays "
+            "(np.savez writes one)"
+        )
     if not head.startswith(_ZIP_MAGIC):
         raise InputError(f"{path}: not an .npz file (it does not start as a zip archive)")
     try:
@@ -122,16 +132,22 @@ def _samples(path: Path, z: np.lib.npyio.NpzFile, name: str) -> np.ndarray:
     """Array ``name`` as float64 samples: real numbers, 1-D, all finite."""
     a = _member(path, z, name)
     if a.dtype.kind not in "iuf":
-        raise InputError(f"{path}: array {name!r} holds {_describe(a)}; samples must be real numbers")
+        raise InputError(
+            f"{path}: array {name!r} holds {_describe(a)}; samples must be real numbers"
+        )
     if a.ndim != 1:
-        raise InputError(f"{path}: array {name!r} must be 1-D (one value per sample); its shape is {a.shape}")
+        raise InputError(
+            f"{path}: array {name!r} must be 1-D (one value per sample); its shape is {a.shape}"
+        )
     v = a.astype(np.float64, copy=False)
     bad = ~np.isfinite(v)
     if bad.any():
         i = int(np.argmax(bad))
         n = int(bad.sum())
-        raise InputError(f"{path}: array {name!r} holds {n} non-finite value{'' if n == 1 else 's'} "
-                         f"(the first, {v[i]}, at index {i})")
+        raise InputError(
+            f"{path}: array {name!r} holds {n} non-finite value{'' if n == 1 else 's'} "
+            f"(the first, {v[i]}, at index {i})"
+        )
     return v
 
 
@@ -143,27 +159,37 @@ def _sampled_together(path: Path, cols: dict[str, np.ndarray]) -> None:
     lengths = {name: len(a) for name, a in cols.items()}
     if len(set(lengths.values())) > 1:
         listed = ", ".join(f"{name} {n}" for name, n in lengths.items())
-        raise InputError(f"{path}: arrays differ in length ({listed}); each needs one value per sample time")
+        raise InputError(
+            f"{path}: arrays differ in length ({listed}); each needs one value per sample time"
+        )
     t = cols["t"]
     if len(t) < 2:
-        raise InputError(f"{path}: {len(t)} sample{'' if len(t) == 1 else 's'}; at least 2 are needed "
-                         "(their spacing is the sample rate)")
+        raise InputError(
+            f"{path}: {len(t)} sample{'' if len(t) == 1 else 's'}; at least 2 are needed "
+            "(their spacing is the sample rate)"
+        )
     rising = np.diff(t) > 0
     if not rising.all():
         i = int(np.argmax(~rising))
-        raise InputError(f"{path}: sample times 't' must increase; t[{i + 1}] = {t[i + 1]:.9g} s "
-                         f"follows t[{i}] = {t[i]:.9g} s")
+        raise InputError(
+            f"{path}: sample times 't' must increase; t[{i + 1}] = {t[i + 1]:.9g} s "
+            f"follows t[{i}] = {t[i]:.9g} s"
+        )
     if max(abs(t[0]), abs(t[-1])) > _T_LIMIT:
-        raise InputError(f"{path}: sample times 't' reach {max(abs(t[0]), abs(t[-1])):.3g} s; they must lie "
-                         f"within +-{_T_LIMIT:.0e} s (time stamps are int64 nanoseconds)")
+        raise InputError(
+            f"{path}: sample times 't' reach {max(abs(t[0]), abs(t[-1])):.3g} s; they must lie "
+            f"within +-{_T_LIMIT:.0e} s (time stamps are int64 nanoseconds)"
+        )
 
 
 def _number(path: Path, what: str, value: Any, zero_ok: bool = False) -> float:
     """``value`` (a JSON value or a one-element array) as a finite number > 0 (or >= 0)."""
     if isinstance(value, np.ndarray):
         if value.dtype.kind not in "iuf" or value.size != 1:
-            raise InputError(f"{path}: {what} must be one number; it holds {_describe(value)} "
-                             f"of shape {value.shape}")
+            raise InputError(
+                f"{path}: {what} must be one number; it holds {_describe(value)} "
+                f"of shape {value.shape}"
+            )
         value = value.reshape(-1)[0].item()
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InputError(f"{path}: {what} must be a number, got {_brief(repr(value))[:40]}")
@@ -172,7 +198,9 @@ def _number(path: Path, what: str, value: Any, zero_ok: bool = False) -> float:
     except OverflowError:  # an integer too large for a float (JSON allows any)
         v = math.inf
     if not math.isfinite(v) or v < 0 or (v == 0 and not zero_ok):
-        raise InputError(f"{path}: {what} must be a finite number {'>=' if zero_ok else '>'} 0, got {v:g}")
+        raise InputError(
+            f"{path}: {what} must be a finite number {'>=' if zero_ok else '>'} 0, got {v:g}"
+        )
     return v
 
 
@@ -180,27 +208,36 @@ def _params(path: Path, z: np.lib.npyio.NpzFile) -> dict[str, Any]:
     """The ``params`` of the ``metadata`` array (a JSON object in a string, as simulate writes it)."""
     a = _member(path, z, "metadata")
     if a.dtype.kind not in "US" or a.size != 1:
-        raise InputError(f"{path}: array 'metadata' must be one JSON string; it holds {_describe(a)} "
-                         f"of shape {a.shape}")
+        raise InputError(
+            f"{path}: array 'metadata' must be one JSON string; it holds {_describe(a)} "
+            f"of shape {a.shape}"
+        )
     text = a.reshape(-1)[0]
     try:
         meta = json.loads(text.decode("utf-8") if isinstance(text, bytes) else str(text))
     except UnicodeDecodeError as exc:
-        raise InputError(f"{path}: array 'metadata' is not UTF-8 text "
-                         f"({exc.reason} at byte {exc.start})") from None
+        raise InputError(
+            f"{path}: array 'metadata' is not UTF-8 text ({exc.reason} at byte {exc.start})"
+        ) from None
     except json.JSONDecodeError as exc:
-        raise InputError(f"{path}: array 'metadata' is not valid JSON ({exc.msg} at line {exc.lineno} "
-                         f"column {exc.colno})") from None
+        raise InputError(
+            f"{path}: array 'metadata' is not valid JSON ({exc.msg} at line {exc.lineno} "
+            f"column {exc.colno})"
+        ) from None
     except RecursionError:
         raise InputError(f"{path}: array 'metadata' is JSON nested too deeply to read") from None
     if not isinstance(meta, dict):
-        raise InputError(f"{path}: array 'metadata' must be a JSON object, got {type(meta).__name__}")
+        raise InputError(
+            f"{path}: array 'metadata' must be a JSON object, got {type(meta).__name__}"
+        )
     params = meta.get("params")
     if params is None:
         return {}
     if not isinstance(params, dict):
-        raise InputError(f"{path}: 'params' in array 'metadata' must be a JSON object, "
-                         f"got {type(params).__name__}")
+        raise InputError(
+            f"{path}: 'params' in array 'metadata' must be a JSON object, "
+            f"got {type(params).__name__}"
+        )
     return params
 
 
@@ -218,8 +255,11 @@ def _npz(path: Path) -> SignalSet:
     with _open_npz(path) as z:
         files = set(z.files)
         params = _params(path, z) if "metadata" in files else {}
-        got = {k: _number(path, f"metadata params.{k}", params[k])
-               for k in ("mass", "stiffness", "clearance") if params.get(k) is not None}
+        got = {
+            k: _number(path, f"metadata params.{k}", params[k])
+            for k in ("mass", "stiffness", "clearance")
+            if params.get(k) is not None
+        }
         speed_name = "array 'speed' (Hz)" if "speed" in files else "metadata params.speed"
         raw_speed = _member(path, z, "speed") if "speed" in files else params.get("speed")
         fn = None
@@ -231,29 +271,43 @@ def _npz(path: Path) -> SignalSet:
             _sampled_together(path, cols)
             t = cols["t"]
             # 0 Hz is a valid simulate run (a shaft at rest) as long as theta gives the phase
-            speed = None if raw_speed is None else _number(path, speed_name, raw_speed, zero_ok=True)
+            speed = (
+                None if raw_speed is None else _number(path, speed_name, raw_speed, zero_ok=True)
+            )
             if "theta" in cols:
                 phase = np.mod(cols["theta"], 2 * math.pi)
             elif speed:
                 phase = np.mod(2 * math.pi * speed * t, 2 * math.pi)
             else:
-                raise InputError(f"{path}: no 'theta' array and no speed > 0 to derive the keyphasor "
-                                 "phase from")
+                raise InputError(
+                    f"{path}: no 'theta' array and no speed > 0 to derive the keyphasor phase from"
+                )
             planes = [
                 # model axes: x horizontal (probe "at 90 deg"), y vertical (at 0 deg)
-                PlaneSignal("disc", list(blocks_from_arrays(t, cols["xc"], cols["yc"], phase)), 90.0, 0.0),
-                PlaneSignal("journal", list(blocks_from_arrays(t, cols["xj"], cols["yj"], phase)), 90.0, 0.0),
+                PlaneSignal(
+                    "disc", list(blocks_from_arrays(t, cols["xc"], cols["yc"], phase)), 90.0, 0.0
+                ),
+                PlaneSignal(
+                    "journal",
+                    list(blocks_from_arrays(t, cols["xj"], cols["yj"], phase)),
+                    90.0,
+                    0.0,
+                ),
             ]
         elif set(_SIGNAL_ARRAYS) <= files:
             if raw_speed is None:
-                raise InputError(f"{path}: arrays t, x, y, phase need a 'speed' value (Hz) beside them")
+                raise InputError(
+                    f"{path}: arrays t, x, y, phase need a 'speed' value (Hz) beside them"
+                )
             speed = _number(path, speed_name, raw_speed)
             cols = {name: _samples(path, z, name) for name in _SIGNAL_ARRAYS}
             _sampled_together(path, cols)
             planes = [PlaneSignal("signal", list(blocks_from_arrays(*cols.values())), 90.0, 0.0)]
         else:
-            raise InputError(f"{path}: expected arrays t, xc, yc, xj, yj (simulate output) or t, x, y, "
-                             f"phase and speed; found {sorted(files)}")
+            raise InputError(
+                f"{path}: expected arrays t, xc, yc, xj, yj (simulate output) or t, x, y, "
+                f"phase and speed; found {sorted(files)}"
+            )
     return SignalSet(planes, float(speed) if speed else None, fn, got.get("clearance"), str(path))
 
 
@@ -282,9 +336,11 @@ def load_signals(path: str | Path) -> SignalSet:
         except OSError as exc:
             raise InputError(f"{p}: cannot read ({exc.strerror or _brief(exc)})") from None
         if head != MAGIC:
-            raise InputError(f"{p}: unknown file type {p.suffix or '(no extension)'!r}; analyze reads "
-                             "an .npz (from simulate, or t, x, y, phase and speed) or a bag "
-                             "(.mcap file or directory)")
+            raise InputError(
+                f"{p}: unknown file type {p.suffix or '(no extension)'!r}; analyze reads "
+                "an .npz (from simulate, or t, x, y, phase and speed) or a bag "
+                "(.mcap file or directory)"
+            )
     return bag_signals(p)
 
 
@@ -318,13 +374,20 @@ def bag_signals(path: Path) -> SignalSet:
                 case = (int(c), st["values"].get("bearing", "uncavitated"))
                 break
     tracks = {topic: b.track() for topic, b in probes.builders.items()}
-    damage = reader.integrity.all_problems() + [f"{t}: {x}" for t, tr in tracks.items() for x in tr.malformed]
+    damage = reader.integrity.all_problems() + [
+        f"{t}: {x}" for t, tr in tracks.items() for x in tr.malformed
+    ]
     if not any(tr.blocks for tr in tracks.values()):
-        raise InputError(f"{path}: no readable probe blocks (.../probes/<plane>, sensor_msgs/msg/PointCloud2) "
-                         "in the bag" + (f"; {damage[0]}" if damage else ""))
+        raise InputError(
+            f"{path}: no readable probe blocks (.../probes/<plane>, sensor_msgs/msg/PointCloud2) "
+            "in the bag" + (f"; {damage[0]}" if damage else "")
+        )
     if damage:
-        log.warning("%s: analysing what is readable; skipped: %s", path, "; ".join(damage[:3])
-                    + (f" (and {len(damage) - 3} more)" if len(damage) > 3 else ""))
+        log.warning(
+            "%s: analysing what is readable; skipped: %s",
+            path,
+            "; ".join(damage[:3]) + (f" (and {len(damage) - 3} more)" if len(damage) > 3 else ""),
+        )
     fn = clearance = None
     if case is not None:
         try:
@@ -333,8 +396,11 @@ def bag_signals(path: Path) -> SignalSet:
         except ParameterError:
             pass
     leaves = [topic.rsplit("/", 1)[-1] for topic in tracks]
-    planes = [PlaneSignal(leaf if leaves.count(leaf) == 1 else topic, tr.blocks, 45.0, -45.0)
-              for leaf, (topic, tr) in zip(leaves, tracks.items()) if tr.blocks]
+    planes = [
+        PlaneSignal(leaf if leaves.count(leaf) == 1 else topic, tr.blocks, 45.0, -45.0)
+        for leaf, (topic, tr) in zip(leaves, tracks.items())
+        if tr.blocks
+    ]
     return SignalSet(planes, None, fn, clearance, str(path))
 
 
@@ -360,7 +426,11 @@ def analyze(signals: SignalSet, cfg: AnalysisConfig, start: float = 0.0) -> dict
         natural_frequency=cfg.natural_frequency or signals.natural_frequency,
         clearance=cfg.clearance or signals.clearance,
     )
-    out: dict[str, Any] = {"source": signals.source, "config": dataclasses.asdict(base), "planes": {}}
+    out: dict[str, Any] = {
+        "source": signals.source,
+        "config": dataclasses.asdict(base),
+        "planes": {},
+    }
     for plane in signals.planes:
         pcfg = dataclasses.replace(base, x_angle=plane.x_angle, y_angle=plane.y_angle)
         an = PlaneAnalyzer(plane.name, pcfg)
@@ -372,7 +442,12 @@ def analyze(signals: SignalSet, cfg: AnalysisConfig, start: float = 0.0) -> dict
                     events.append({"t": item.time, "level": item.level, "reason": item.reason})
                 elif isinstance(item, WindowReport) and item.features.t_end >= start:
                     w = item.features.as_dict()
-                    w.update(candidate=item.candidate.value, state=item.state.value, level=item.level, message=item.message)
+                    w.update(
+                        candidate=item.candidate.value,
+                        state=item.state.value,
+                        level=item.level,
+                        message=item.message,
+                    )
                     windows.append(w)
                     if item.state != last_state:
                         changes.append({"t": item.features.t_end, "state": item.state.value})

@@ -256,24 +256,42 @@ class RotorSimulation:
             if self._alpha != 0.0:
                 chunk = min(chunk, self._ramp_steps_left())
             status, steps, w = model.rk4_integrate(
-                self.state, self._packed, 0.0, self.step_index, chunk, self.dt,
-                self._t_ref, self._theta_ref, self._omega_ref, self._alpha, stride,
-                out[written:], out_t[written:],
+                self.state,
+                self._packed,
+                0.0,
+                self.step_index,
+                chunk,
+                self.dt,
+                self._t_ref,
+                self._theta_ref,
+                self._omega_ref,
+                self._alpha,
+                stride,
+                out[written:],
+                out_t[written:],
             )
-            ts = out_t[written:written + w]
+            ts = out_t[written : written + w]
             tau = ts - self._t_ref
-            out_theta[written:written + w] = self._theta_ref + tau * (self._omega_ref + 0.5 * self._alpha * tau)
-            out_omega[written:written + w] = self._omega_ref + self._alpha * tau
+            out_theta[written : written + w] = self._theta_ref + tau * (
+                self._omega_ref + 0.5 * self._alpha * tau
+            )
+            out_omega[written : written + w] = self._omega_ref + self._alpha * tau
             written += w
             self.step_index += steps
             done += steps
             if status == model.STATUS_WALL:
-                self.error = JournalContactError(self.time, self.eccentricity, "journal reached the bearing wall")
+                self.error = JournalContactError(
+                    self.time, self.eccentricity, "journal reached the bearing wall"
+                )
             elif status == model.STATUS_NONFINITE:
                 self.error = NonFiniteStateError(
                     self.time, self.eccentricity, "state stopped being finite (step too large?)"
                 )
-            elif self._alpha != 0.0 and steps == chunk and abs(self.omega - self._omega_target) <= 1e-9 * max(1.0, self._omega_target):
+            elif (
+                self._alpha != 0.0
+                and steps == chunk
+                and abs(self.omega - self._omega_target) <= 1e-9 * max(1.0, self._omega_target)
+            ):
                 # The ramp has landed on its target: hold the speed.
                 self._theta_ref = self.theta
                 self._omega_ref = self._omega_target
@@ -281,12 +299,17 @@ class RotorSimulation:
                 self._alpha = 0.0
         if self.error is not None and done < n_steps:
             log.error("%s", self.error)
-        return Samples(out_t[:written], out[:written], out_theta[:written], out_omega[:written], self.error)
+        return Samples(
+            out_t[:written], out[:written], out_theta[:written], out_omega[:written], self.error
+        )
 
     def initial_sample(self) -> Samples:
         """The current state as a one-sample :class:`Samples` (e.g. t = 0 of a run)."""
         return Samples(
-            np.array([self.time]), self.state.reshape(1, -1).copy(), np.array([self.theta]), np.array([self.omega])
+            np.array([self.time]),
+            self.state.reshape(1, -1).copy(),
+            np.array([self.theta]),
+            np.array([self.omega]),
         )
 
 
@@ -308,7 +331,9 @@ def run(
     sim = RotorSimulation(params, bearing, dt)
     n_total = int(round(duration / dt))
     if n_total < 1:
-        raise ParameterError("duration", f"must be at least one step dt = {dt:g} s, got {duration:g} s")
+        raise ParameterError(
+            "duration", f"must be at least one step dt = {dt:g} s, got {duration:g} s"
+        )
     chunk_steps = max(stride, (chunk_steps // stride) * stride)
     parts = [sim.initial_sample()]
     done = 0

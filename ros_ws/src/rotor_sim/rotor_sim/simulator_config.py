@@ -31,13 +31,20 @@ MAX_BLOCK_STEPS = 1_000_000
 
 #: Settings of the simulator node beside the physical and probe parameters.
 SIMULATOR_SETTINGS: dict[str, ParamSpec] = {
-    "dt": spec("s", "RK4 step; 0 = the Table's step for the case and model", 1e-8, 1e-2, zero_ok=True),
-    "sample_rate": spec("Hz", "probe sample rate; 0 = 1/dt; must be 1/(n dt) for whole n", 1.0, 1e6, zero_ok=True),
-    "publish_rate": spec("Hz", "blocks per simulated second; must divide sample_rate", 0.1, 1000.0),
+    "dt": spec(
+        "s", "RK4 step; 0 = the Table's step for the case and model", 1e-8, 1e-2, zero_ok=True
+    ),
+    "sample_rate": spec(
+        "Hz", "probe sample rate; 0 = 1/dt; must be 1/(n dt) for whole n", 1.0, 1e6, zero_ok=True
+    ),
+    "publish_rate": spec(
+        "Hz", "blocks per simulated second; must divide sample_rate", 0.1, 1000.0
+    ),
     "time_scale": spec("1", "simulated s per wall s; 0 = as fast as possible", 0.0, 1000.0),
     "duration": spec("s", "simulated time to run; 0 = until stopped", 0.0, 1e7),
-    "wait_for_subscribers": spec("1", "start integrating only when both probe topics have this many subscribers",
-                                 0.0, 100.0),
+    "wait_for_subscribers": spec(
+        "1", "start integrating only when both probe topics have this many subscribers", 0.0, 100.0
+    ),
     **RUNTIME_SETTINGS,
 }
 #: Physical parameters that may change while the rig runs (the rest are read-only).
@@ -84,8 +91,13 @@ class SimulatorConfig:
         return int(round(self.block_samples / self.sample_rate * 1e9))
 
     @classmethod
-    def from_flat(cls, case: int, bearing: str | BearingModel, values: Mapping[str, Any],
-                  table: Mapping[int, CaseData] | None = None) -> "SimulatorConfig":
+    def from_flat(
+        cls,
+        case: int,
+        bearing: str | BearingModel,
+        values: Mapping[str, Any],
+        table: Mapping[int, CaseData] | None = None,
+    ) -> "SimulatorConfig":
         """Build from flat values: physical names, ``probe.<name>`` and :data:`SIMULATOR_SETTINGS` names.
 
         Raises
@@ -93,7 +105,11 @@ class SimulatorConfig:
         ParameterError
             Naming the first offending setting, with its allowed range.
         """
-        s = {n: check_value(n, values[n], SIMULATOR_SETTINGS) for n in SIMULATOR_SETTINGS if n in values}
+        s = {
+            n: check_value(n, values[n], SIMULATOR_SETTINGS)
+            for n in SIMULATOR_SETTINGS
+            if n in values
+        }
         physical = {n: values[n] for n in PARAMETERS if n in values}
         base = resolve_run(case, bearing, {}, table=table)
         run = resolve_run(case, bearing, physical, dt=s.get("dt") or base.dt, table=table)
@@ -105,11 +121,23 @@ class SimulatorConfig:
                 "publish_rate" if n_block > MAX_BLOCK_SAMPLES else "dt",
                 f"a block would hold {n_block} samples of {stride} RK4 steps each (dt {run.dt:g} s, "
                 f"{sample_rate:g} Hz); the limits are {MAX_BLOCK_SAMPLES} samples and {MAX_BLOCK_STEPS} steps per "
-                "block: raise publish_rate, lower sample_rate or raise dt")
-        probe = ProbeConfig(**{n: values.get(f"probe.{n}", getattr(ProbeConfig(), n)) for n in PROBE_SETTINGS})
+                "block: raise publish_rate, lower sample_rate or raise dt",
+            )
+        probe = ProbeConfig(
+            **{n: values.get(f"probe.{n}", getattr(ProbeConfig(), n)) for n in PROBE_SETTINGS}
+        )
         probe.validate()
         wait = s.get("wait_for_subscribers", 0.0)
         if wait != math.floor(wait):
             raise ParameterError("wait_for_subscribers", f"{wait!r} is not a whole number")
-        return cls(run, stride, sample_rate, n_block, s.get("time_scale", 1.0), s.get("duration", 0.0),
-                   s.get("speed_ramp_rate", 0.0), int(wait), probe)
+        return cls(
+            run,
+            stride,
+            sample_rate,
+            n_block,
+            s.get("time_scale", 1.0),
+            s.get("duration", 0.0),
+            s.get("speed_ramp_rate", 0.0),
+            int(wait),
+            probe,
+        )

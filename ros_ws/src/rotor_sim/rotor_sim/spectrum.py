@@ -126,8 +126,13 @@ def full_spectrum(x: np.ndarray, y: np.ndarray, sample_rate: float) -> FullSpect
     return FullSpectrum(freq, fwd, bwd, xs, ys)
 
 
-def synchronous_vector(signal: np.ndarray, phase: np.ndarray, order: int, real: bool = True,
-                       carrier: np.ndarray | None = None) -> complex:
+def synchronous_vector(
+    signal: np.ndarray,
+    phase: np.ndarray,
+    order: int,
+    real: bool = True,
+    carrier: np.ndarray | None = None,
+) -> complex:
     """Order-``order`` vector of ``signal`` referenced to the keyphasor ``phase`` (rad).
 
     For a real ``A cos(order * phase - beta)`` it returns ``A exp(-i beta)``;

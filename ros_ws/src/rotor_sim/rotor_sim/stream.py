@@ -28,8 +28,10 @@ log = logging.getLogger(__name__)
 
 PLANES = ("disc", "journal")
 #: State columns (x, y) each probe plane looks at.
-_PLANE_COLUMNS = {plane: tuple(STATE_NAMES.index(n) for n in names)
-                  for plane, names in {"disc": ("xc", "yc"), "journal": ("xj", "yj")}.items()}
+_PLANE_COLUMNS = {
+    plane: tuple(STATE_NAMES.index(n) for n in names)
+    for plane, names in {"disc": ("xc", "yc"), "journal": ("xj", "yj")}.items()
+}
 
 
 def block_size(sample_rate: float, publish_rate: float) -> int:
@@ -103,7 +105,13 @@ class RigStream:
         Probe settings used for both planes (independent noise streams).
     """
 
-    def __init__(self, sim: RotorSimulation, stride: int, samples_per_block: int, probe: ProbeConfig | None = None) -> None:
+    def __init__(
+        self,
+        sim: RotorSimulation,
+        stride: int,
+        samples_per_block: int,
+        probe: ProbeConfig | None = None,
+    ) -> None:
         self.sim = sim
         self.stride = int(stride)
         self.samples_per_block = int(samples_per_block)

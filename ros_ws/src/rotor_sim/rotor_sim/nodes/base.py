@@ -81,7 +81,8 @@ class RotorSimNode(Node):
             hint = f"; did you mean {close[0]!r}?" if close else ""
             raise StartupError(
                 f"unknown parameter {name!r}{hint} (the parameters of '{self.NODE_NAME}' are listed in the "
-                f"README, or by `ros2 param list` while it runs)")
+                f"README, or by `ros2 param list` while it runs)"
+            )
 
     def close(self) -> None:
         """Finish the node's work (files, acknowledgements); called once, before shutdown."""
@@ -92,8 +93,11 @@ def _fatal(name: str, text: str) -> None:
     print(f"[FATAL] [{name}]: cannot start: {text}", file=sys.stderr, flush=True)
 
 
-def run_node(factory: Callable[[], RotorSimNode], args: list[str] | None = None,
-             stop: StopRequest | None = None) -> None:
+def run_node(
+    factory: Callable[[], RotorSimNode],
+    args: list[str] | None = None,
+    stop: StopRequest | None = None,
+) -> None:
     """Create the node and spin it until it is done or a stop signal arrives; exit with its code.
 
     Exit codes: 0 after SIGINT/SIGTERM or when the node finished, the node's
@@ -162,9 +166,13 @@ def _spin(node: RotorSimNode, executor: SingleThreadedExecutor, stop: StopReques
 
 
 def _is_rcl_error(exc: BaseException) -> bool:
-    return type(exc).__name__ in ("RCLError", "RCLInvalidROSArgsError", "UnknownROSArgsError",
-                                  "ParameterException", "InvalidParameterValueException") or \
-        isinstance(exc, (RuntimeError, ValueError, TypeError))
+    return type(exc).__name__ in (
+        "RCLError",
+        "RCLInvalidROSArgsError",
+        "UnknownROSArgsError",
+        "ParameterException",
+        "InvalidParameterValueException",
+    ) or isinstance(exc, (RuntimeError, ValueError, TypeError))
 
 
 def _first_line(exc: BaseException) -> str:

@@ -22,16 +22,37 @@ class PlayerNode(RotorSimNode):
     def __init__(self) -> None:
         super().__init__()
         self.params = rc.ParameterSet(self)
-        self.params.declare([
-            rc.ParamDef("bag", "", "bag directory or .mcap file to play"),
-            rc.ParamDef("rate", 1.0, "playback speed factor", constraints="> 0"),
-            rc.ParamDef("loop", False, "start again at the end"),
-            rc.ParamDef("start_offset", 0.0, "skip this many seconds of the recording, s", constraints=">= 0"),
-            rc.ParamDef("topics", [""], "topics to play; empty = all"),
-            rc.ParamDef("clock", False, "publish /clock from the bag's log times (the recorded /clock is then not replayed)"),
-            rc.ParamDef("clock_rate", 100.0, "/clock publications per second of wall time, Hz", constraints="> 0"),
-            rc.ParamDef("delay", 1.0, "wait this long before playing so subscribers can match, s", constraints=">= 0"),
-        ])
+        self.params.declare(
+            [
+                rc.ParamDef("bag", "", "bag directory or .mcap file to play"),
+                rc.ParamDef("rate", 1.0, "playback speed factor", constraints="> 0"),
+                rc.ParamDef("loop", False, "start again at the end"),
+                rc.ParamDef(
+                    "start_offset",
+                    0.0,
+                    "skip this many seconds of the recording, s",
+                    constraints=">= 0",
+                ),
+                rc.ParamDef("topics", [""], "topics to play; empty = all"),
+                rc.ParamDef(
+                    "clock",
+                    False,
+                    "publish /clock from the bag's log times (the recorded /clock is then not replayed)",
+                ),
+                rc.ParamDef(
+                    "clock_rate",
+                    100.0,
+                    "/clock publications per second of wall time, Hz",
+                    constraints="> 0",
+                ),
+                rc.ParamDef(
+                    "delay",
+                    1.0,
+                    "wait this long before playing so subscribers can match, s",
+                    constraints=">= 0",
+                ),
+            ]
+        )
         self.check_overrides()  # before any side effect (files, publishers)
         v = self.params.value
         self.path = v("bag")
@@ -61,7 +82,9 @@ class PlayerNode(RotorSimNode):
                 self.pubs[name] = self.create_publisher(rc.message_class(info.type), name, qos)
             except (ImportError, AttributeError, ValueError) as exc:
                 self.get_logger().warning(f"not playing {name} ({info.type}): {exc}")
-        self.pub_clock = self.create_publisher(Clock, "/clock", rc.CLOCK_QOS) if self.clock else None
+        self.pub_clock = (
+            self.create_publisher(Clock, "/clock", rc.CLOCK_QOS) if self.clock else None
+        )
         self.loop = v("loop")
         self.played = 0
         self._start_at = time.monotonic() + v("delay")
@@ -69,7 +92,9 @@ class PlayerNode(RotorSimNode):
         self.create_timer(0.002, self._tick)
         if self.pub_clock is not None:
             self.create_timer(1.0 / v("clock_rate"), self._publish_clock)
-        self.get_logger().info(f"playing {self.path}: {len(self.pubs)} topics at rate {self.rate:g}")
+        self.get_logger().info(
+            f"playing {self.path}: {len(self.pubs)} topics at rate {self.rate:g}"
+        )
 
     def _restart(self) -> None:
         self._reader = BagReader(self.path)
@@ -102,8 +127,10 @@ class PlayerNode(RotorSimNode):
                     self.get_logger().info(f"end of bag: {self.played} messages played")
                     problems = self._reader.integrity.all_problems()
                     if problems:
-                        self.get_logger().warning(f"the bag is damaged; played what is readable: {problems[0]}"
-                                                  + (f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""))
+                        self.get_logger().warning(
+                            f"the bag is damaged; played what is readable: {problems[0]}"
+                            + (f" (and {len(problems) - 1} more)" if len(problems) > 1 else "")
+                        )
                     self.done.set_result(0)
                     return
                 if self._t0_bag is None:

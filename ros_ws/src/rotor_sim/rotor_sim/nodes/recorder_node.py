@@ -32,24 +32,54 @@ class RecorderNode(RotorSimNode):
     def __init__(self) -> None:
         super().__init__()
         self.params = rc.ParameterSet(self)
-        self.params.declare([
-            rc.ParamDef("output", "", "bag directory; '' = ./rotor_sim_<date>_<time>; must not exist or be empty"),
-            rc.ParamDef("topics", DEFAULT_TOPICS, "topic names or glob patterns; relative ones are in the node's namespace"),
-            rc.ParamDef("exclude", DEFAULT_EXCLUDE, "topics or patterns not to record (as topics); [''] = none"),
-            rc.ParamDef("compression", "zstd", "chunk compression: zstd, lz4 or none"),
-            rc.ParamDef("max_file_size", 0, "split: start a new .mcap file after this many bytes; 0 = never"),
-            rc.ParamDef("max_file_duration", 0.0, "split: start a new .mcap file after this many seconds; 0 = never"),
-            rc.ParamDef("chunk_size", 1 << 20, "uncompressed bytes per chunk (what a crash can lose at most)"),
-        ])
+        self.params.declare(
+            [
+                rc.ParamDef(
+                    "output",
+                    "",
+                    "bag directory; '' = ./rotor_sim_<date>_<time>; must not exist or be empty",
+                ),
+                rc.ParamDef(
+                    "topics",
+                    DEFAULT_TOPICS,
+                    "topic names or glob patterns; relative ones are in the node's namespace",
+                ),
+                rc.ParamDef(
+                    "exclude",
+                    DEFAULT_EXCLUDE,
+                    "topics or patterns not to record (as topics); [''] = none",
+                ),
+                rc.ParamDef("compression", "zstd", "chunk compression: zstd, lz4 or none"),
+                rc.ParamDef(
+                    "max_file_size",
+                    0,
+                    "split: start a new .mcap file after this many bytes; 0 = never",
+                ),
+                rc.ParamDef(
+                    "max_file_duration",
+                    0.0,
+                    "split: start a new .mcap file after this many seconds; 0 = never",
+                ),
+                rc.ParamDef(
+                    "chunk_size",
+                    1 << 20,
+                    "uncompressed bytes per chunk (what a crash can lose at most)",
+                ),
+            ]
+        )
         self.check_overrides()  # before any side effect (files, publishers)
         v = self.params.value
         out = v("output") or f"rotor_sim_{datetime.now().strftime('%Y%m%d_%H%M%S')}"
         if v("compression") not in COMPRESSION:
-            raise StartupError(f"compression: unknown {v('compression')!r}; allowed: {', '.join(COMPRESSION)}")
+            raise StartupError(
+                f"compression: unknown {v('compression')!r}; allowed: {', '.join(COMPRESSION)}"
+            )
         if v("max_file_size") < 0 or v("max_file_duration") < 0 or v("chunk_size") < 1:
             raise StartupError("max_file_size, max_file_duration must be >= 0 and chunk_size >= 1")
         try:
-            self.writer = BagWriter(out, v("compression"), v("max_file_size"), v("max_file_duration"), v("chunk_size"))
+            self.writer = BagWriter(
+                out, v("compression"), v("max_file_size"), v("max_file_duration"), v("chunk_size")
+            )
         except BagError as exc:
             raise StartupError(str(exc)) from None
         ns = self.get_namespace().rstrip("/")
@@ -57,7 +87,9 @@ class RecorderNode(RotorSimNode):
         self.patterns = absolute(v("topics"))
         self.excluded = absolute(v("exclude"))
         if not self.patterns:
-            raise StartupError("topics: at least one topic or pattern is needed, e.g. ['probes/*']")
+            raise StartupError(
+                "topics: at least one topic or pattern is needed, e.g. ['probes/*']"
+            )
         self.subs: dict[str, object] = {}
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
         # housekeeping on wall time: with use_sim_time a /clock-driven timer would wait for the very
@@ -72,17 +104,32 @@ class RecorderNode(RotorSimNode):
         if self.writer.failed is not None:
             return
         for name, types in self.get_topic_names_and_types():
-            if (name in self.subs or len(types) != 1 or not any(fnmatch.fnmatchcase(name, p) for p in self.patterns)
-                    or any(fnmatch.fnmatchcase(name, p) for p in self.excluded)):
+            if (
+                name in self.subs
+                or len(types) != 1
+                or not any(fnmatch.fnmatchcase(name, p) for p in self.patterns)
+                or any(fnmatch.fnmatchcase(name, p) for p in self.excluded)
+            ):
                 continue
             infos = self.get_publishers_info_by_topic(name)
             if not infos:
                 continue
             offered = tuple(rc.qos_to_dict(i.qos_profile) for i in infos)
-            best_effort = any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
+            best_effort = any(
+                i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos
+            )
             # reliable publishers: KEEP_ALL, so DDS flow control rather than a queue overflow decides
-            qos = (QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT)
-                   if best_effort else QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE))
+            qos = (
+                QoSProfile(
+                    history=HistoryPolicy.KEEP_LAST,
+                    depth=1000,
+                    reliability=ReliabilityPolicy.BEST_EFFORT,
+                )
+                if best_effort
+                else QoSProfile(
+                    history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE
+                )
+            )
             try:
                 cls = rc.message_class(types[0])
                 self.writer.add_topic(TopicInfo(name, types[0], offered))
@@ -90,8 +137,9 @@ class RecorderNode(RotorSimNode):
                 self.get_logger().warning(f"not recording {name} ({types[0]}): {exc}")
                 self.subs[name] = None
                 continue
-            self.subs[name] = self.create_subscription(cls, name, lambda data, info, n=name: self._on_msg(n, data, info), qos,
-                                                       raw=True)
+            self.subs[name] = self.create_subscription(
+                cls, name, lambda data, info, n=name: self._on_msg(n, data, info), qos, raw=True
+            )
             self.get_logger().info(f"recording {name} [{types[0]}]")
 
     def _on_msg(self, topic: str, data: bytes, info: dict) -> None:

@@ -46,13 +46,18 @@ def _bag_exists(out: Path) -> bool:
 
 
 def _parse(argv: list[str] | None) -> argparse.Namespace:
-    ap = argparse.ArgumentParser(prog="ros2 run rotor_sim rig", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(
+        prog="ros2 run rotor_sim rig", description=__doc__.splitlines()[0]
+    )
     ap.add_argument("--case", type=int, default=2, help="Table 1 case (default 2)")
     ap.add_argument("--bearing", default="uncavitated", help="uncavitated (default) or cavitated")
     ap.add_argument("--out", help="bag directory (default ./rotor_sim_<date>_<time>)")
     ap.add_argument("--no-record", action="store_true", help="run simulator and analyzer only")
-    ap.add_argument("sim_args", nargs=argparse.REMAINDER,
-                    help="after --: more simulator --ros-args, e.g. -p time_scale:=0.5")
+    ap.add_argument(
+        "sim_args",
+        nargs=argparse.REMAINDER,
+        help="after --: more simulator --ros-args, e.g. -p time_scale:=0.5",
+    )
     return ap.parse_args(argv)
 
 
@@ -64,7 +69,9 @@ class Rig:
         # recorder and analyzer first, so they hear the simulator from its first block
         for name in ("recorder", "analyzer", "simulator"):
             if name in cmds:
-                self.procs[name] = subprocess.Popen(cmds[name], process_group=0, preexec_fn=_die_with_parent)
+                self.procs[name] = subprocess.Popen(
+                    cmds[name], process_group=0, preexec_fn=_die_with_parent
+                )
 
     def failed(self) -> tuple[str, int] | None:
         for name, p in self.procs.items():
@@ -82,7 +89,10 @@ class Rig:
             try:
                 p.wait(max(0.1, end - time.monotonic()))
             except subprocess.TimeoutExpired:
-                print(f"rig: {p.args[0]} did not stop within {timeout:g} s; killing it", file=sys.stderr)
+                print(
+                    f"rig: {p.args[0]} did not stop within {timeout:g} s; killing it",
+                    file=sys.stderr,
+                )
                 p.kill()
                 p.wait()
 
@@ -99,13 +109,24 @@ def main(argv: list[str] | None = None, stop: StopRequest | None = None) -> int:
     extra = [x for x in a.sim_args if x != "--"]
     out = Path(a.out or f"rotor_sim_{datetime.now().strftime('%Y%m%d_%H%M%S')}")
     if not a.no_record and out.exists() and (not out.is_dir() or any(out.iterdir())):
-        print(f"rig: output {out} exists and is not an empty directory; choose another (nothing started)",
-              file=sys.stderr)
+        print(
+            f"rig: output {out} exists and is not an empty directory; choose another (nothing started)",
+            file=sys.stderr,
+        )
         return 2
     cmds = {
         # the simulator starts once analyzer and recorder listen, so the bag holds the run from t = 0
-        "simulator": [exe("simulator"), "--ros-args", "-p", f"case:={a.case}", "-p", f"bearing:={a.bearing}",
-                      "-p", f"wait_for_subscribers:={1 if a.no_record else 2}", *extra],
+        "simulator": [
+            exe("simulator"),
+            "--ros-args",
+            "-p",
+            f"case:={a.case}",
+            "-p",
+            f"bearing:={a.bearing}",
+            "-p",
+            f"wait_for_subscribers:={1 if a.no_record else 2}",
+            *extra,
+        ],
         "analyzer": [exe("analyzer"), "--ros-args", "-p", f"case:={a.case}"],
     }
     if not a.no_record:
@@ -119,11 +140,18 @@ def main(argv: list[str] | None = None, stop: StopRequest | None = None) -> int:
         while True:
             bad = rig.failed()
             if bad is not None:
-                print(f"rig: {bad[0]} failed (exit code {bad[1]}); stopping the others", file=sys.stderr)
+                print(
+                    f"rig: {bad[0]} failed (exit code {bad[1]}); stopping the others",
+                    file=sys.stderr,
+                )
                 code = bad[1]
                 break
             if stop.requested:
-                print("rig: stopping (simulator first, then analyzer and recorder)", file=sys.stderr, flush=True)
+                print(
+                    "rig: stopping (simulator first, then analyzer and recorder)",
+                    file=sys.stderr,
+                    flush=True,
+                )
                 break
             if rig.procs["simulator"].poll() == 0:  # duration reached
                 break

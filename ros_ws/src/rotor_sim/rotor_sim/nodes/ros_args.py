@@ -18,13 +18,35 @@ import yaml
 from ..errors import RotorSimError
 
 #: Flags that take one value (rcl arguments.c, Jazzy).
-VALUE_FLAGS = {"-p", "--param", "-r", "--remap", "--params-file", "--log-level", "--log-file-name", "-e", "--enclave",
-               "--log-config-file"}
+VALUE_FLAGS = {
+    "-p",
+    "--param",
+    "-r",
+    "--remap",
+    "--params-file",
+    "--log-level",
+    "--log-file-name",
+    "-e",
+    "--enclave",
+    "--log-config-file",
+}
 #: Flags that stand alone.
-SWITCHES = {"--enable-rosout-logs", "--disable-rosout-logs", "--enable-stdout-logs", "--disable-stdout-logs",
-            "--enable-external-lib-logs", "--disable-external-lib-logs", "--log-disable-rosout",
-            "--log-disable-stdout", "--log-disable-external-lib", "--log-enable-rosout", "--log-enable-stdout",
-            "--log-enable-external-lib", "--log-stdout-disable", "--log-rosout-disable"}
+SWITCHES = {
+    "--enable-rosout-logs",
+    "--disable-rosout-logs",
+    "--enable-stdout-logs",
+    "--disable-stdout-logs",
+    "--enable-external-lib-logs",
+    "--disable-external-lib-logs",
+    "--log-disable-rosout",
+    "--log-disable-stdout",
+    "--log-disable-external-lib",
+    "--log-enable-rosout",
+    "--log-enable-stdout",
+    "--log-enable-external-lib",
+    "--log-stdout-disable",
+    "--log-rosout-disable",
+}
 
 
 class RosArgsError(RotorSimError):
@@ -50,14 +72,22 @@ def check_ros_args(argv: list[str]) -> None:
                 i += 1
                 _check_value(a, argv[i])
             else:
-                raise RosArgsError(f"unknown --ros-args argument {a!r}; use -p NAME:=VALUE, -r FROM:=TO, "
-                                   "--params-file FILE or --log-level LEVEL")
+                raise RosArgsError(
+                    f"unknown --ros-args argument {a!r}; use -p NAME:=VALUE, -r FROM:=TO, "
+                    "--params-file FILE or --log-level LEVEL"
+                )
         i += 1
 
 
 def _example(flag: str) -> str:
-    return {"-p": "-p case:=2", "--param": "--param case:=2", "-r": "-r __ns:=/rig2", "--remap": "-r __ns:=/rig2",
-            "--params-file": "--params-file my_params.yaml", "--log-level": "--log-level debug"}.get(flag, f"{flag} X")
+    return {
+        "-p": "-p case:=2",
+        "--param": "--param case:=2",
+        "-r": "-r __ns:=/rig2",
+        "--remap": "-r __ns:=/rig2",
+        "--params-file": "--params-file my_params.yaml",
+        "--log-level": "--log-level debug",
+    }.get(flag, f"{flag} X")
 
 
 def _check_value(flag: str, value: str) -> None:
@@ -69,7 +99,9 @@ def _check_value(flag: str, value: str) -> None:
             try:
                 yaml.safe_load(rhs)
             except yaml.YAMLError:
-                raise RosArgsError(f"{flag} {value!r}: the value is not a YAML scalar or list") from None
+                raise RosArgsError(
+                    f"{flag} {value!r}: the value is not a YAML scalar or list"
+                ) from None
     elif flag == "--params-file":
         check_params_file(Path(value))
 
@@ -81,16 +113,22 @@ def check_params_file(path: Path) -> None:
     try:
         data = yaml.safe_load(path.read_bytes().decode("utf-8"))
     except (UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise RosArgsError(f"--params-file {path}: not a YAML text file ({type(exc).__name__})") from None
+        raise RosArgsError(
+            f"--params-file {path}: not a YAML text file ({type(exc).__name__})"
+        ) from None
     except OSError as exc:
         raise RosArgsError(f"--params-file {path}: cannot read it ({exc.strerror})") from None
     if not isinstance(data, dict) or not data:
-        raise RosArgsError(f"--params-file {path}: expected a mapping of node names to "
-                           f"{{ros__parameters: {{...}}}}, got {type(data).__name__}")
+        raise RosArgsError(
+            f"--params-file {path}: expected a mapping of node names to "
+            f"{{ros__parameters: {{...}}}}, got {type(data).__name__}"
+        )
     for node, body in data.items():
         if not _holds_parameters(body):
-            raise RosArgsError(f"--params-file {path}: {node!r} needs a 'ros__parameters:' mapping "
-                               "(directly, or under namespaces)")
+            raise RosArgsError(
+                f"--params-file {path}: {node!r} needs a 'ros__parameters:' mapping "
+                "(directly, or under namespaces)"
+            )
 
 
 def _holds_parameters(body) -> bool:

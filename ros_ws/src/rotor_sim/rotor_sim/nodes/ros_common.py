@@ -30,21 +30,31 @@ from .base import StartupError
 #: Probe blocks: reliable (a best-effort subscriber matches too), deep enough
 #: for several seconds of blocks so a recorder that stalls briefly loses nothing.
 PROBE_QOS = QoSProfile(
-    history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1000,
+    reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
 #: Low-rate state topics (shaft, diagnostics, features).
-STATE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE)
+STATE_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE
+)
 #: /clock as rosbag2 and rclpy's time source use it (they subscribe best effort).
-CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE)
+CLOCK_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE
+)
 
 
 def qos_to_dict(q) -> dict:
     """An rclpy QoSProfile in rosbag2's v9 ``offered_qos_profiles`` form."""
     from ..bag_writer import qos_dict
 
-    d = qos_dict(reliability=q.reliability.name.lower(), durability=q.durability.name.lower(),
-                 history=q.history.name.lower(), depth=q.depth)
+    d = qos_dict(
+        reliability=q.reliability.name.lower(),
+        durability=q.durability.name.lower(),
+        history=q.history.name.lower(),
+        depth=q.depth,
+    )
     for key in ("deadline", "lifespan", "liveliness_lease_duration"):
         ns = getattr(q, key).nanoseconds
         if 0 < ns < 2147483647 * 10**9:
@@ -66,10 +76,13 @@ def qos_from_dict(d: dict) -> QoSProfile:
 
     history = enum(HistoryPolicy, "history", "keep_last")
     depth = int(d.get("depth") or 10)
-    return QoSProfile(history=history if history != HistoryPolicy.UNKNOWN else HistoryPolicy.KEEP_LAST,
-                      depth=max(depth, 1), reliability=enum(ReliabilityPolicy, "reliability", "reliable"),
-                      durability=enum(DurabilityPolicy, "durability", "volatile"),
-                      liveliness=enum(LivelinessPolicy, "liveliness", "automatic"))
+    return QoSProfile(
+        history=history if history != HistoryPolicy.UNKNOWN else HistoryPolicy.KEEP_LAST,
+        depth=max(depth, 1),
+        reliability=enum(ReliabilityPolicy, "reliability", "reliable"),
+        durability=enum(DurabilityPolicy, "durability", "volatile"),
+        liveliness=enum(LivelinessPolicy, "liveliness", "automatic"),
+    )
 
 
 def steady_clock():
@@ -96,7 +109,9 @@ def quiet_publisher(node: Node, msg_type, topic: str, qos: QoSProfile):
     """
     from rclpy.event_handler import PublisherEventCallbacks
 
-    return node.create_publisher(msg_type, topic, qos, event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+    return node.create_publisher(
+        msg_type, topic, qos, event_callbacks=PublisherEventCallbacks(use_default_callbacks=False)
+    )
 
 
 # -- parameters ---------------------------------------------------------------
@@ -111,7 +126,9 @@ class ParamDef:
     constraints: str = ""
 
 
-def defs_from_specs(specs: dict, defaults: dict, runtime: Iterable[str] = (), prefix: str = "") -> list[ParamDef]:
+def defs_from_specs(
+    specs: dict, defaults: dict, runtime: Iterable[str] = (), prefix: str = ""
+) -> list[ParamDef]:
     """Parameter declarations from a core spec table (unit, meaning and range in the descriptor).
 
     ``defaults`` gives each value's type too: an int default declares an integer parameter.
@@ -121,8 +138,15 @@ def defs_from_specs(specs: dict, defaults: dict, runtime: Iterable[str] = (), pr
         default = defaults[name]
         if not isinstance(default, int) or isinstance(default, bool):
             default = float(default)
-        out.append(ParamDef(f"{prefix}{name}", default, f"{spec.description}, {spec.unit}",
-                            read_only=name not in runtime, constraints=spec.allowed))
+        out.append(
+            ParamDef(
+                f"{prefix}{name}",
+                default,
+                f"{spec.description}, {spec.unit}",
+                read_only=name not in runtime,
+                constraints=spec.allowed,
+            )
+        )
     return out
 
 
@@ -142,8 +166,11 @@ class ParameterSet:
         for d in defs:
             is_float = isinstance(d.default, float)
             desc = ParameterDescriptor(
-                name=d.name, description=d.description, read_only=d.read_only,
-                additional_constraints=d.constraints, dynamic_typing=is_float,
+                name=d.name,
+                description=d.description,
+                read_only=d.read_only,
+                additional_constraints=d.constraints,
+                dynamic_typing=is_float,
             )
             try:
                 self.node.declare_parameter(d.name, d.default, desc)
@@ -159,8 +186,11 @@ class ParameterSet:
             p = self.node.get_parameter(name)
         except rclpy.exceptions.ParameterUninitializedException:
             # `-p planes:=[]`: an empty list has no element type, so rclpy leaves the parameter unset
-            raise ParameterError(name, "has no value: an empty list [] is not allowed here (give at least one "
-                                       f"element, e.g. {self.defs[name].default!r})") from None
+            raise ParameterError(
+                name,
+                "has no value: an empty list [] is not allowed here (give at least one "
+                f"element, e.g. {self.defs[name].default!r})",
+            ) from None
         return coerce(self.defs[name], p)
 
 
@@ -207,10 +237,15 @@ def time_ns(stamp: Time) -> int:
 @functools.lru_cache(maxsize=64)
 def _float64_fields(names: tuple[str, ...]) -> tuple[PointField, ...]:
     # built once per layout: constructing PointFields costs more than the rest of a block message
-    return tuple(PointField(name=n, offset=i * 8, datatype=PointField.FLOAT64, count=1) for i, n in enumerate(names))
+    return tuple(
+        PointField(name=n, offset=i * 8, datatype=PointField.FLOAT64, count=1)
+        for i, n in enumerate(names)
+    )
 
 
-def float64_cloud(stamp_ns: int, frame_id: str, names: tuple[str, ...], data: bytes, width: int) -> PointCloud2:
+def float64_cloud(
+    stamp_ns: int, frame_id: str, names: tuple[str, ...], data: bytes, width: int
+) -> PointCloud2:
     """An unorganised PointCloud2 whose points are ``len(names)`` little-endian float64 fields."""
     msg = PointCloud2()
     sec, nsec = blocks.ns_to_stamp(stamp_ns)
@@ -230,23 +265,38 @@ def float64_cloud(stamp_ns: int, frame_id: str, names: tuple[str, ...], data: by
 
 def block_msg(block: blocks.ProbeBlock, frame_id: str) -> PointCloud2:
     """A probe block as ``sensor_msgs/PointCloud2`` (layout in :mod:`rotor_sim.blocks`)."""
-    return float64_cloud(block.stamp_ns, frame_id, blocks.FIELD_NAMES,
-                         blocks.pack(block.t, block.x, block.y, block.phase), len(block))
+    return float64_cloud(
+        block.stamp_ns,
+        frame_id,
+        blocks.FIELD_NAMES,
+        blocks.pack(block.t, block.x, block.y, block.phase),
+        len(block),
+    )
 
 
 def block_from_msg(msg: PointCloud2) -> blocks.ProbeBlock:
     """Decode a probe-block message (raises :class:`blocks.BlockFormatError`)."""
     pts = blocks.unpack(
-        msg.data, [(f.name, f.offset, f.datatype) for f in msg.fields], msg.point_step, msg.width, msg.height,
+        msg.data,
+        [(f.name, f.offset, f.datatype) for f in msg.fields],
+        msg.point_step,
+        msg.width,
+        msg.height,
         msg.is_bigendian,
     )
     return blocks.ProbeBlock(
-        time_ns(msg.header.stamp), pts["t"].copy(), pts["x"].copy(), pts["y"].copy(), pts["phase"].copy(),
+        time_ns(msg.header.stamp),
+        pts["t"].copy(),
+        pts["x"].copy(),
+        pts["y"].copy(),
+        pts["phase"].copy(),
         msg.header.frame_id,
     )
 
 
-def diagnostic(name: str, hardware_id: str, level: int, message: str, values: dict[str, Any]) -> DiagnosticStatus:
+def diagnostic(
+    name: str, hardware_id: str, level: int, message: str, values: dict[str, Any]
+) -> DiagnosticStatus:
     """A DiagnosticStatus; floats with 6 significant digits; unknown (non-finite) values are left out, never 'nan'."""
     kv = []
     for k, v in values.items():
@@ -257,4 +307,10 @@ def diagnostic(name: str, hardware_id: str, level: int, message: str, values: di
         else:
             text = str(v)
         kv.append(KeyValue(key=k, value=text))
-    return DiagnosticStatus(level=level if isinstance(level, bytes) else bytes([level]), name=name, message=message, hardware_id=hardware_id, values=kv)
+    return DiagnosticStatus(
+        level=level if isinstance(level, bytes) else bytes([level]),
+        name=name,
+        message=message,
+        hardware_id=hardware_id,
+        values=kv,
+    )

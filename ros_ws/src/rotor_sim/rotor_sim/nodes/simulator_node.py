@@ -25,13 +25,25 @@ from ..errors import ParameterError
 from ..params import PARAMETERS, BearingModel
 from ..probe import PROBE_SETTINGS, ProbeConfig
 from ..simulation import RotorSimulation
-from ..simulator_config import (RUNTIME_NODE_SETTINGS, RUNTIME_PHYSICAL, RUNTIME_PROBE, SIMULATOR_SETTINGS,
-                                SimulatorConfig)
+from ..simulator_config import (
+    RUNTIME_NODE_SETTINGS,
+    RUNTIME_PHYSICAL,
+    RUNTIME_PROBE,
+    SIMULATOR_SETTINGS,
+    SimulatorConfig,
+)
 from ..stream import PLANES, RigStream
 
 #: Defaults of the node's own settings (their units and ranges: SIMULATOR_SETTINGS).
-SETTING_DEFAULTS = {"dt": 0.0, "sample_rate": 0.0, "publish_rate": 20.0, "time_scale": 1.0, "duration": 0.0,
-                    "wait_for_subscribers": 0, "speed_ramp_rate": 0.0}
+SETTING_DEFAULTS = {
+    "dt": 0.0,
+    "sample_rate": 0.0,
+    "publish_rate": 20.0,
+    "time_scale": 1.0,
+    "duration": 0.0,
+    "wait_for_subscribers": 0,
+    "speed_ramp_rate": 0.0,
+}
 #: Warn when the simulation lags the requested time by more than this many blocks.
 LAG_BLOCKS = 4
 #: When `duration` is reached, wait at most this long (s) for reliable subscribers to acknowledge.
@@ -51,14 +63,25 @@ class SimulatorNode(RotorSimNode):
     def __init__(self) -> None:
         super().__init__()
         self.params = rc.ParameterSet(self)
-        self.params.declare([
-            rc.ParamDef("case", 2, "Table 1 case of the seed paper", constraints="1 to 5"),
-            rc.ParamDef("bearing", "uncavitated", "fluid-film model", constraints="uncavitated or cavitated"),
-        ])
+        self.params.declare(
+            [
+                rc.ParamDef("case", 2, "Table 1 case of the seed paper", constraints="1 to 5"),
+                rc.ParamDef(
+                    "bearing",
+                    "uncavitated",
+                    "fluid-film model",
+                    constraints="uncavitated or cavitated",
+                ),
+            ]
+        )
         self.table = load_table()
         try:
-            base = resolve_run(self.params.value("case"), BearingModel.parse(self.params.value("bearing")), {},
-                               table=self.table)
+            base = resolve_run(
+                self.params.value("case"),
+                BearingModel.parse(self.params.value("bearing")),
+                {},
+                table=self.table,
+            )
         except ParameterError as exc:
             raise StartupError(str(exc)) from None
         self.params.declare(self._parameter_defs(base.params.to_flat()))
@@ -68,18 +91,25 @@ class SimulatorNode(RotorSimNode):
         except ParameterError as exc:
             raise StartupError(str(exc)) from None
         if self.get_parameter("use_sim_time").value:
-            raise StartupError("use_sim_time: the simulator is the source of /clock and runs on wall time; "
-                               "set use_sim_time on the nodes that listen to it")
+            raise StartupError(
+                "use_sim_time: the simulator is the source of /clock and runs on wall time; "
+                "set use_sim_time on the nodes that listen to it"
+            )
         self.cfg = cfg
-        self.stream = RigStream(RotorSimulation(cfg.run.params, cfg.run.bearing, cfg.run.dt), cfg.stride,
-                                cfg.block_samples, cfg.probe)
+        self.stream = RigStream(
+            RotorSimulation(cfg.run.params, cfg.run.bearing, cfg.run.dt),
+            cfg.stride,
+            cfg.block_samples,
+            cfg.probe,
+        )
         self._time_scale = cfg.time_scale
         self._ramp_rate = cfg.speed_ramp_rate
         self._wait_for = cfg.wait_for_subscribers
         self._create_interfaces()
         self.get_logger().info(
             f"case {cfg.run.case} {cfg.run.bearing.value}: dt {cfg.run.dt:g} s, {cfg.sample_rate:g} Hz, "
-            f"{cfg.block_samples} samples/block, time_scale {self._time_scale:g}, speed {cfg.run.params.speed:g} Hz")
+            f"{cfg.block_samples} samples/block, time_scale {self._time_scale:g}, speed {cfg.run.params.speed:g} Hz"
+        )
 
     @staticmethod
     def _parameter_defs(physical: dict[str, float]) -> list[rc.ParamDef]:
@@ -101,11 +131,16 @@ class SimulatorNode(RotorSimNode):
         self.sample_rate = self.cfg.sample_rate
         self.duration = self.cfg.duration
         self.block_ns = self.cfg.block_ns
-        self.pub_planes = {p: self.create_publisher(PointCloud2, f"probes/{p}", rc.PROBE_QOS) for p in PLANES}
+        self.pub_planes = {
+            p: self.create_publisher(PointCloud2, f"probes/{p}", rc.PROBE_QOS) for p in PLANES
+        }
         self.pub_shaft = self.create_publisher(JointState, "shaft", rc.STATE_QOS)
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", rc.STATE_QOS)
-        self.pub_clock = (self.create_publisher(Clock, "/clock", rc.CLOCK_QOS)
-                          if self.params.value("publish_clock") else None)
+        self.pub_clock = (
+            self.create_publisher(Clock, "/clock", rc.CLOCK_QOS)
+            if self.params.value("publish_clock")
+            else None
+        )
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.add_on_set_parameters_callback(self._validate_change)
         self.add_post_set_parameters_callback(self._apply_change)
@@ -118,7 +153,9 @@ class SimulatorNode(RotorSimNode):
         self._schedule()
         self.create_timer(1.0, self._publish_diagnostics, clock=rc.steady_clock())
         if self._wait_for:
-            self.get_logger().info(f"waiting for {self._wait_for} subscriber(s) on probes/disc and probes/journal")
+            self.get_logger().info(
+                f"waiting for {self._wait_for} subscriber(s) on probes/disc and probes/journal"
+            )
 
     # -- parameter handling --------------------------------------------------------------
     def _validate_change(self, params: list) -> "rc.SetParametersResult":
@@ -128,18 +165,26 @@ class SimulatorNode(RotorSimNode):
             for p in params:
                 if p.name == "use_sim_time":
                     if p.value:
-                        return rc.refuse("the simulator is the source of /clock: use_sim_time does not apply")
+                        return rc.refuse(
+                            "the simulator is the source of /clock: use_sim_time does not apply"
+                        )
                     continue
                 if p.name not in self.params.defs:
                     return rc.refuse(f"unknown parameter {p.name}")
                 changes[p.name] = rc.coerce(self.params.defs[p.name], p)
-            SimulatorConfig.from_flat(self.cfg.run.case, self.cfg.run.bearing, self._values(changes), self.table)
+            SimulatorConfig.from_flat(
+                self.cfg.run.case, self.cfg.run.bearing, self._values(changes), self.table
+            )
         except ParameterError as exc:
             return rc.refuse(str(exc))
         return rc.accept()
 
     def _apply_change(self, params: list) -> None:
-        changes = {p.name: rc.coerce(self.params.defs[p.name], p) for p in params if p.name in self.params.defs}
+        changes = {
+            p.name: rc.coerce(self.params.defs[p.name], p)
+            for p in params
+            if p.name in self.params.defs
+        }
         sim = self.stream.sim
         if "speed_ramp_rate" in changes:
             self._ramp_rate = changes["speed_ramp_rate"]
@@ -149,7 +194,8 @@ class SimulatorNode(RotorSimNode):
         if "speed" in changes:
             sim.set_speed(changes["speed"], self._ramp_rate)
             self.get_logger().info(
-                f"speed -> {changes['speed']:g} Hz" + (f" at {self._ramp_rate:g} Hz/s" if self._ramp_rate else "")
+                f"speed -> {changes['speed']:g} Hz"
+                + (f" at {self._ramp_rate:g} Hz/s" if self._ramp_rate else "")
             )
         if any(n.startswith("probe.") for n in changes):
             vals = self._values(changes)
@@ -167,7 +213,9 @@ class SimulatorNode(RotorSimNode):
     def _schedule(self) -> None:
         if self._timer is not None:
             self.destroy_timer(self._timer)
-        period = 0.001 if self._time_scale == 0 else min(0.05, self.block_ns * 1e-9 / self._time_scale)
+        period = (
+            0.001 if self._time_scale == 0 else min(0.05, self.block_ns * 1e-9 / self._time_scale)
+        )
         self._timer = self.create_timer(max(period, 0.001), self._tick)
 
     def _tick(self) -> None:
@@ -244,7 +292,9 @@ class SimulatorNode(RotorSimNode):
         if block.error is not None:
             if not self._error_reported:
                 self._error_reported = True
-                self.get_logger().error(f"{block.error}; integration stopped, call ~/reset to restart")
+                self.get_logger().error(
+                    f"{block.error}; integration stopped, call ~/reset to restart"
+                )
             self._publish_diagnostics()
             return False
         return True
@@ -256,23 +306,31 @@ class SimulatorNode(RotorSimNode):
             # subscriber matched late (at time_scale 0 a short run is over in milliseconds) would
             # lose the tail of the run.  Wait, bounded, until reliable subscribers have it all.
             self._wait_acknowledged(FINISH_ACK_TIMEOUT)
-            self.get_logger().info(f"duration {self.duration:g} s reached; {self.stream.blocks_emitted} blocks published")
+            self.get_logger().info(
+                f"duration {self.duration:g} s reached; {self.stream.blocks_emitted} blocks published"
+            )
             self.done.set_result(0)
 
     def _wait_acknowledged(self, timeout: float) -> None:
         """Wait (bounded; a second stop signal skips it) until reliable subscribers have every block."""
         end = time.monotonic() + timeout
         for pub in (*self.pub_planes.values(), self.pub_shaft):
-            while pub.get_subscription_count() and not pub.wait_for_all_acked(Duration(seconds=0.1)):
+            while pub.get_subscription_count() and not pub.wait_for_all_acked(
+                Duration(seconds=0.1)
+            ):
                 if time.monotonic() > end or (self.stop is not None and self.stop.hurry):
-                    self.get_logger().warning(f"{pub.topic_name}: not every subscriber acknowledged the last blocks")
+                    self.get_logger().warning(
+                        f"{pub.topic_name}: not every subscriber acknowledged the last blocks"
+                    )
                     return
 
     def close(self) -> None:
         if not self.done.done():  # stopped by a signal: let subscribers (a recorder) take the tail
             self._wait_acknowledged(STOP_ACK_TIMEOUT)
-            self.get_logger().info(f"stopped at simulated time {self.stream.time:.6g} s; "
-                                   f"{self.stream.blocks_emitted} blocks published")
+            self.get_logger().info(
+                f"stopped at simulated time {self.stream.time:.6g} s; "
+                f"{self.stream.blocks_emitted} blocks published"
+            )
 
     # -- services and diagnostics -------------------------------------------------------------
     def _on_reset(self, request, response):
@@ -280,7 +338,9 @@ class SimulatorNode(RotorSimNode):
         self._error_reported = False
         self._anchor()
         response.success = True
-        response.message = f"restarted from the initial conditions at simulated time {self.stream.time:.6g} s"
+        response.message = (
+            f"restarted from the initial conditions at simulated time {self.stream.time:.6g} s"
+        )
         self.get_logger().info(response.message)
         self._publish_diagnostics()
         return response
@@ -293,7 +353,11 @@ class SimulatorNode(RotorSimNode):
         elif self.done.done():
             level, state, msg = DiagnosticStatus.OK, "finished", "duration reached"
         elif self._lagging:
-            level, state, msg = DiagnosticStatus.WARN, "running", "cannot keep up with the requested time_scale"
+            level, state, msg = (
+                DiagnosticStatus.WARN,
+                "running",
+                "cannot keep up with the requested time_scale",
+            )
         else:
             level, state, msg = DiagnosticStatus.OK, "running", "running"
         values = {
@@ -313,7 +377,15 @@ class SimulatorNode(RotorSimNode):
             values["error_eccentricity_ratio"] = err.eccentricity
         arr = DiagnosticArray()
         arr.header.stamp = rc.time_msg(self.stream.time_ns)
-        arr.status = [rc.diagnostic(f"{self.get_name()}: rotor model", self.get_fully_qualified_name(), level, msg, values)]
+        arr.status = [
+            rc.diagnostic(
+                f"{self.get_name()}: rotor model",
+                self.get_fully_qualified_name(),
+                level,
+                msg,
+                values,
+            )
+        ]
         self.pub_diag.publish(arr)
 
 
