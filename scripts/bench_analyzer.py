@@ -42,8 +42,8 @@ def main() -> None:
         p.wait(timeout=30)
     share = (c1 - c0) / (t1 - t0)
     print(
-        f"analyzer: 2 planes x 10 kHz, 1 s window, 10 updates/s: CPU {100 * share:.1f} % of one core over "
-        f"{t1 - t0:.0f} s (target <= 10 %) {'ok' if share <= 0.10 else 'FAIL'}"
+        f"analyzer: 2 planes x 10 kHz, 1 s window, 10 updates/s: CPU {100 * share:.1f} % of one "
+        f"core over {t1 - t0:.0f} s (target <= 10 %) {'ok' if share <= 0.10 else 'FAIL'}"
     )
     raise SystemExit(0 if share <= 0.10 else 1)
 

@@ -58,7 +58,7 @@ _WRAPPER = (
 
 
 def measure(*args: str) -> tuple[float, float, int]:
-    """(peak RSS MB, wall s, exit code) of ``python -m rotor_sim ARGS``, each in a fresh wrapper process."""
+    """(peak RSS MB, wall s, exit code) of ``python -m rotor_sim ARGS`` in a fresh wrapper."""
     t0 = time.monotonic()
     r = subprocess.run(
         [sys.executable, "-c", _WRAPPER, sys.executable, "-m", "rotor_sim", *args],

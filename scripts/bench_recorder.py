@@ -74,9 +74,10 @@ def main() -> None:
         gaps = sum(len(s["gaps"]) for s in info["probe_streams"].values())
         ok = share <= 0.15 and all(v == expect for v in got.values()) and gaps == 0
         print(
-            f"recorder, {a.minutes:g} simulated min at time_scale 1: CPU {100 * share:.1f} % of one core "
-            f"(target <= 15 %); blocks {got['disc']}+{got['journal']} of {expect}+{expect}, gaps {gaps}; "
-            f"zstd {size / a.minutes / 1e6:.1f} MB/min {'ok' if ok else 'FAIL'}"
+            f"recorder, {a.minutes:g} simulated min at time_scale 1: CPU {100 * share:.1f} % of "
+            f"one core (target <= 15 %); blocks {got['disc']}+{got['journal']} of "
+            f"{expect}+{expect}, gaps {gaps}; zstd {size / a.minutes / 1e6:.1f} MB/min "
+            f"{'ok' if ok else 'FAIL'}"
         )
         for comp in ("lz4", "none"):
             _, _, size = record(a.size_minutes, comp, work)

@@ -39,8 +39,8 @@ def main() -> None:
             rate = max(measure(case, bearing, args.steps, stride) for _ in range(3))
             ok &= rate >= TARGET
             print(
-                f"case {case} {bearing:11s} output every {stride} step(s): {rate / 1e6:5.2f} M steps/s "
-                f"(target {TARGET / 1e6:.1f}) {'ok' if rate >= TARGET else 'BELOW TARGET'}"
+                f"case {case} {bearing:11s} output every {stride} step(s): {rate / 1e6:5.2f} M "
+                f"steps/s (target {TARGET / 1e6:.1f}) {'ok' if rate >= TARGET else 'BELOW TARGET'}"
             )
     raise SystemExit(0 if ok else 1)
 

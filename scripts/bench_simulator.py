@@ -96,9 +96,9 @@ def main() -> None:
     rtf = a.sim_seconds / float(wall)
     complete = int(n_disc) == expect and int(n_journal) == expect and int(gaps) == 0
     print(
-        f"time_scale 0: {a.sim_seconds:g} s simulated in {float(wall):.2f} s wall = {rtf:.1f} x real time "
-        f"(target >= 50); blocks received {n_disc}+{n_journal} of {expect}+{expect}, gaps {gaps} "
-        f"{'ok' if rtf >= 50 and complete else 'FAIL'}"
+        f"time_scale 0: {a.sim_seconds:g} s simulated in {float(wall):.2f} s wall = {rtf:.1f} x "
+        f"real time (target >= 50); blocks received {n_disc}+{n_journal} of {expect}+{expect}, "
+        f"gaps {gaps} {'ok' if rtf >= 50 and complete else 'FAIL'}"
     )
 
     # 2. real time: CPU share of the simulator, with the same subscriber attached

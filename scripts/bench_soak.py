@@ -90,9 +90,9 @@ def main() -> None:
             flat = abs(slope) <= TARGET_MB_PER_MIN
             ok &= flat
             print(
-                f"{name:9s} RSS {pts[0][1]:6.1f} -> {pts[-1][1]:6.1f} MB over {pts[-1][0]:.1f} min; "
-                f"growth after the first minute {slope:+.3f} MB/min (target <= {TARGET_MB_PER_MIN}) "
-                f"{'ok' if flat else 'FAIL'}"
+                f"{name:9s} RSS {pts[0][1]:6.1f} -> {pts[-1][1]:6.1f} MB over {pts[-1][0]:.1f} "
+                f"min; growth after the first minute {slope:+.3f} MB/min (target <= "
+                f"{TARGET_MB_PER_MIN}) {'ok' if flat else 'FAIL'}"
             )
         expect = int(round(a.minutes * 60 * 20))
         got = {
@@ -101,8 +101,9 @@ def main() -> None:
         }
         print(
             f"recorder CPU {100 * (c1 - c0) / (t1 - t0):.1f} % of one core; default recording "
-            f"{size / a.minutes / 1e6:.1f} MB per simulated minute ({len(info['topics'])} topics); blocks "
-            f"{got['disc']}+{got['journal']} of {expect}+{expect}; bag intact: {info['integrity']['ok']}"
+            f"{size / a.minutes / 1e6:.1f} MB per simulated minute ({len(info['topics'])} "
+            f"topics); blocks {got['disc']}+{got['journal']} of {expect}+{expect}; bag intact: "
+            f"{info['integrity']['ok']}"
         )
         ok &= info["integrity"]["ok"] and all(v == expect for v in got.values())
         print("soak: ok" if ok else "soak: FAIL")

@@ -53,7 +53,8 @@ def _run(args):
             return 2
     if len(args) < 2:
         print(
-            f"{USAGE}\nros2 run: error: the following arguments are required: package_name, executable_name",
+            f"{USAGE}\nros2 run: error: the following arguments are required: package_name, "
+            "executable_name",
             file=sys.stderr,
         )
         return 2

@@ -12,7 +12,6 @@ from rotor_sim.analysis import (
     WhirlState,
     WindowReport,
     blocks_from_arrays,
-    window_features,
 )
 from rotor_sim.blocks import ProbeBlock
 from rotor_sim.cases import resolve_run
@@ -154,7 +153,9 @@ def test_stream_faults_are_reported_and_the_window_restarts():
             int(round(k * n / 1000.0 * 1e9)), t, np.sin(t), np.cos(t), np.zeros(size)
         )
 
-    ev = lambda b: [e for e in an.push(b) if isinstance(e, StreamEvent)]
+    def ev(b):
+        return [e for e in an.push(b) if isinstance(e, StreamEvent)]
+
     assert ev(blk(0)) == [] and ev(blk(1)) == []
     gap = ev(blk(3))  # block 2 dropped
     assert len(gap) == 1 and "gap" in gap[0].reason and gap[0].level == 1

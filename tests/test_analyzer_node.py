@@ -36,10 +36,13 @@ def test_live_analyzer_reports_oil_whirl_then_stale(ros_node):
     an = NodeProcess("analyzer", "-p", "case:=2", "-p", "stale_timeout:=1.0", "-r", f"__ns:={ns}")
     sim = NodeProcess("simulator", "-p", "case:=2", "-p", "time_scale:=4.0", "-r", f"__ns:={ns}")
     try:
-        whirl = lambda: any(
-            s.level == DiagnosticStatus.WARN and s.message.startswith("oil_whirl")
-            for s in journal_status()
-        )
+
+        def whirl():
+            return any(
+                s.level == DiagnosticStatus.WARN and s.message.startswith("oil_whirl")
+                for s in journal_status()
+            )
+
         assert spin_until(ros_node, whirl, 90), an.stop() or an.stderr
         st = [s for s in journal_status() if s.message.startswith("oil_whirl")][-1]
         vals = {kv.key: kv.value for kv in st.values}
@@ -49,7 +52,10 @@ def test_live_analyzer_reports_oil_whirl_then_stale(ros_node):
         assert float(vals["speed"]) == pytest.approx(100.0, rel=1e-6)
         assert vals["sub_forward"] == "True"
         assert sim.stop() == 0
-        stale = lambda: any(s.level == DiagnosticStatus.STALE for s in journal_status()[-3:])
+
+        def stale():
+            return any(s.level == DiagnosticStatus.STALE for s in journal_status()[-3:])
+
         assert spin_until(ros_node, stale, 10)
         assert an.proc.poll() is None  # keeps running
     finally:

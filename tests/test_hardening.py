@@ -7,7 +7,6 @@ Every case goes through the real executables (``ros2 run rotor_sim ...``).
 from __future__ import annotations
 
 import math
-import os
 import signal
 import subprocess
 import shutil
@@ -157,13 +156,14 @@ def test_analyzer_survives_every_bad_block_and_reports_each(ros_node):
         spin_until(ros_node, lambda: False, 1.0)
         rss = rss_of_tree(an.proc.pid)
         assert rss < 400, f"analyzer RSS {rss:.0f} MB"
+
         # only faulty blocks for a while: the plane goes STALE, and the faults are reported beside it
-        both = (
-            lambda: any(
-                s.level == b"\x03" and "stream fault" in s.message  # noqa: E731
+        def both():
+            return any(
+                s.level == b"\x03" and "stream fault" in s.message
                 for s in statuses(diags, ns)[-3:]
             )
-        )
+
         end = time.monotonic() + 10
         while not both() and time.monotonic() < end:
             pub.publish(malformed("nan"))

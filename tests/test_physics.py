@@ -18,14 +18,13 @@ def ocvirk_pi_film(load, K, omega):
     W = K omega eps / (1-eps^2)^2 * sqrt(eps^2 + (pi/4)^2 (1 - eps^2)),
     tan(psi) = pi sqrt(1 - eps^2) / (4 eps)  (attitude from the load line).
     """
-    f = (
-        lambda e: K
-        * omega
-        * e
-        / (1 - e * e) ** 2
-        * math.sqrt(e * e + (math.pi / 4) ** 2 * (1 - e * e))
-        - load
-    )
+
+    def f(e):
+        return (
+            K * omega * e / (1 - e * e) ** 2 * math.sqrt(e * e + (math.pi / 4) ** 2 * (1 - e * e))
+            - load
+        )
+
     eps = brentq(f, 1e-12, 1 - 1e-12, xtol=1e-15, rtol=1e-15)
     psi = math.atan(math.pi * math.sqrt(1 - eps * eps) / (4 * eps))
     return eps, psi
@@ -110,7 +109,10 @@ def test_rk4_is_fourth_order():
 
     ref = traj(dt / 16, 16)
     scale = np.ptp(ref, axis=0)
-    err = lambda a: np.sqrt(np.mean(((a - ref) / scale) ** 2))
+
+    def err(a):
+        return np.sqrt(np.mean(((a - ref) / scale) ** 2))
+
     ratio = err(traj(dt, 1)) / err(traj(dt / 2, 2))
     assert 14.0 < ratio < 18.0, ratio
 

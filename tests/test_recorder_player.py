@@ -126,7 +126,7 @@ def test_sigkill_leaves_a_readable_bag_and_repair_completes_it(ros_node, tmp_pat
         "-p",
         "chunk_size:=65536",
         "-p",
-        f"topics:=[probes/*]",
+        "topics:=[probes/*]",
         "-r",
         f"__ns:={ns}",
     )

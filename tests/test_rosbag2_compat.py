@@ -62,7 +62,7 @@ rosbag2_bagfile_information:
   compression_format: ""
   compression_mode: ""
   relative_file_paths:
-    - bag_with_topics_and_service_events_and_action.mcap 
+    - bag_with_topics_and_service_events_and_action.mcap\x20
   files:
     - path: bag_with_topics_and_service_events_and_action.mcap
       starting_time:
@@ -385,7 +385,10 @@ def test_version_gates():
     info = doc["rosbag2_bagfile_information"]
     tm = info["topics_with_message_count"][0]["topic_metadata"]
     seq = tm["offered_qos_profiles"]
-    dump = lambda: yaml.safe_dump(doc, sort_keys=False)  # noqa: E731
+
+    def dump():
+        return yaml.safe_dump(doc, sort_keys=False)
+
     info["version"] = 7
     with pytest.raises(Rosbag2DecodeError, match="offered_qos_profiles: BadConversion"):
         R.decode_metadata_yaml(dump())  # the sequence form before version 9

@@ -295,7 +295,10 @@ def test_wall_contact_gives_error_diagnostic_no_nan_and_reset_recovers(ros_node)
         "-r",
         f"__ns:={ns}",
     ) as proc:
-        err = lambda: any(s.level == DiagnosticStatus.ERROR for s in col.diag_status())
+
+        def err():
+            return any(s.level == DiagnosticStatus.ERROR for s in col.diag_status())
+
         assert spin_until(ros_node, err, 60), proc.stderr
         spin_until(ros_node, lambda: False, 1.0)  # drain what is still in flight
         n_before = len(col.msgs["journal"])

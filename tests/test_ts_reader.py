@@ -388,7 +388,10 @@ def test_split_bag_every_file_reads_on_its_own(tmp_path, node):
 @pytest.mark.parametrize("compression", ["zstd", "none"])
 def test_log_times_out_of_order(tmp_path, node, compression):
     """A recorder that stamps with wall time until /clock arrives, then sim time: overlapping chunks."""
-    times = lambda k: T0 + k * DT if k < 5 else (k - 5) * DT + 1_000_000  # noqa: E731
+
+    def times(k):
+        return T0 + k * DT if k < 5 else (k - 5) * DT + 1_000_000
+
     written = write_bag(tmp_path / "bag", compression, chunk_size=16 << 10, log_times=times)
     [f] = mcap_files(tmp_path / "bag")
     report = read_ok(node, f)

@@ -10,6 +10,7 @@ from launch_ros.actions import Node
 
 
 def generate_launch_description():
+    """The rig's nodes (simulator, analyzer, recorder) and its launch arguments."""
     case = LaunchConfiguration("case")
     return LaunchDescription(
         [

@@ -14,7 +14,7 @@ from __future__ import annotations
 import enum
 import logging
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from typing import Iterator
 
 import numpy as np
@@ -23,12 +23,14 @@ from .blocks import ProbeBlock
 from .continuity import StreamContinuity, Verdict
 from .errors import ParameterError
 from .probe import probes_to_xy
-from .spectrum import FullSpectrum, full_spectrum, hann, interpolate_peak, synchronous_vector
+from .spectrum import FullSpectrum, full_spectrum, hann, interpolate_peak
 
 log = logging.getLogger(__name__)
 
 
 class WhirlState(str, enum.Enum):
+    """Vibration state of a plane as :func:`classify` names it (the value is what is published)."""
+
     NONE = "none"
     OIL_WHIRL = "oil_whirl"
     OIL_WHIP = "oil_whip"
@@ -90,6 +92,7 @@ class AnalysisConfig:
     error_pk_pk: float = 0.0
 
     def validate(self) -> None:
+        """Check every setting's range; :class:`ParameterError` names the first one out of it."""
         if not (self.window > 0 and math.isfinite(self.window)):
             raise ParameterError("window", f"{self.window:g} s is out of range: must be > 0")
         if not (self.update_rate > 0 and math.isfinite(self.update_rate)):
@@ -154,6 +157,7 @@ class Features:
     sub_forward: bool
 
     def as_dict(self) -> dict:
+        """The features as a plain ``{name: value}`` dict (SI units, phases in deg)."""
         return asdict(self)
 
 
@@ -334,6 +338,7 @@ class StateTracker:
         self._count = 0
 
     def update(self, candidate: WhirlState) -> WhirlState:
+        """Count this window's ``candidate`` state towards a change; return the adopted state."""
         if candidate == self.state:
             self._count = 0
         elif candidate == self._candidate:
@@ -345,6 +350,7 @@ class StateTracker:
         return self.state
 
     def reset(self) -> None:
+        """Forget the adopted state and any pending change: back to ``NONE``."""
         self.__init__(self.n)
 
 
@@ -419,14 +425,16 @@ class PlaneAnalyzer:
 
     @property
     def window_samples(self) -> int:
+        """Samples in one analysis window at the stream's sample rate (at least 8)."""
         return max(8, int(round(self.cfg.window * (self.sample_rate or 0))))
 
     @property
     def hop_samples(self) -> int:
+        """Samples between two reports: sample rate over update rate (at least 1)."""
         return max(1, int(round((self.sample_rate or 0) / self.cfg.update_rate)))
 
     def restart(self) -> None:
-        """Drop the window and forget the stream's timing (after a break); the whirl state is kept."""
+        """Drop the window and forget the stream's timing (after a break); keep the whirl state."""
         self._clear()
         self._continuity.reset()
 
@@ -489,9 +497,9 @@ class PlaneAnalyzer:
             self._clear()
             yield StreamEvent(
                 2,
-                f"{self.name}: block at t = {t_abs:.6g} s claims {rate:.6g} Hz; a {self.cfg.window:g} s "
-                f"window would hold {self.cfg.window * rate:.3g} samples (limits: {MAX_SAMPLE_RATE:g} Hz, "
-                f"{MAX_WINDOW_SAMPLES} samples); block dropped",
+                f"{self.name}: block at t = {t_abs:.6g} s claims {rate:.6g} Hz; a "
+                f"{self.cfg.window:g} s window would hold {self.cfg.window * rate:.3g} samples "
+                f"(limits: {MAX_SAMPLE_RATE:g} Hz, {MAX_WINDOW_SAMPLES} samples); block dropped",
                 t_abs,
             )
             return
@@ -507,8 +515,8 @@ class PlaneAnalyzer:
         if c.verdict is Verdict.GAP:
             yield StreamEvent(
                 1,
-                f"{self.name}: gap of {c.missing:.6g} s ({c.missing * self.sample_rate:.0f} samples) "
-                f"before t = {t_abs:.6g} s (dropped messages?); window restarted",
+                f"{self.name}: gap of {c.missing:.6g} s ({c.missing * self.sample_rate:.0f} "
+                f"samples) before t = {t_abs:.6g} s (dropped messages?); window restarted",
                 t_abs,
             )
             self._clear()
@@ -562,12 +570,14 @@ class PlaneAnalyzer:
         if self.cfg.error_pk_pk and pk >= self.cfg.error_pk_pk:
             level, msg = (
                 2,
-                f"{msg}; peak-to-peak {pk * 1e6:.3g} um >= error limit {self.cfg.error_pk_pk * 1e6:.3g} um",
+                f"{msg}; peak-to-peak {pk * 1e6:.3g} um >= error limit "
+                f"{self.cfg.error_pk_pk * 1e6:.3g} um",
             )
         elif self.cfg.warn_pk_pk and pk >= self.cfg.warn_pk_pk:
             level, msg = (
                 max(level, 1),
-                f"{msg}; peak-to-peak {pk * 1e6:.3g} um >= warning limit {self.cfg.warn_pk_pk * 1e6:.3g} um",
+                f"{msg}; peak-to-peak {pk * 1e6:.3g} um >= warning limit "
+                f"{self.cfg.warn_pk_pk * 1e6:.3g} um",
             )
         self.reports += 1
         yield WindowReport(feats, spec, cand, state, level, msg)

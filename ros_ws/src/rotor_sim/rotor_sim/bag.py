@@ -1,4 +1,4 @@
-"""rosbag2-compatible MCAP bags: the public API for writing, reading, inspecting and repairing (no rclpy).
+"""rosbag2-compatible MCAP bags: the public API to write, read, inspect and repair them (no rclpy).
 
 The pieces live in their own modules: :mod:`.bag_writer` (writing),
 :mod:`.bag_reader` (streaming reads with integrity checks),

@@ -46,7 +46,8 @@ from .errors import RotorSimError
 log = logging.getLogger(__name__)
 
 MAGIC = b"\x89MCAP0\r\n"
-#: A record longer than this is damage, not data (our chunks are ~1 MB; rosbag2's default is 768 KiB).
+#: A record longer than this is damage, not data (our chunks are ~1 MB; rosbag2's default is
+#: 768 KiB).
 RECORD_LIMIT = 1 << 30
 
 
@@ -56,7 +57,7 @@ class BagError(RotorSimError):
 
 @dataclass(frozen=True)
 class BagMessage:
-    """One message as stored: topic, ROS type, times (ns), CDR bytes, the publishers' QoS profiles."""
+    """One message as stored: topic, ROS type, times (ns), CDR bytes, publishers' QoS profiles."""
 
     topic: str
     type: str
@@ -79,7 +80,10 @@ class TopicInfo:
 
 
 def parse_qos(text: str) -> list[dict]:
-    """The ``offered_qos_profiles`` of a channel's metadata (a YAML sequence in a string); [] if unreadable."""
+    """The ``offered_qos_profiles`` of a channel's metadata; [] if unreadable.
+
+    ``text`` is the metadata value: a YAML sequence in a string.
+    """
     try:
         data = yaml.safe_load(text) if text else []
     except yaml.YAMLError:
@@ -109,6 +113,7 @@ class FileIntegrity:
     problems: list[str] = field(default_factory=list)
 
     def note(self, text: str) -> None:
+        """Record a problem of this file (logged at debug level only)."""
         # collected, not printed: the commands report the integrity record once, as a whole
         self.problems.append(text)
         log.debug("%s: %s", self.path, text)
@@ -124,18 +129,22 @@ class Integrity:
 
     @property
     def messages(self) -> int:
+        """Readable messages in all files of the bag."""
         return sum(f.messages for f in self.files)
 
     @property
     def ok(self) -> bool:
+        """True when neither the bag nor any of its files has a problem."""
         return not self.problems and all(not f.problems for f in self.files)
 
     def all_problems(self) -> list[str]:
+        """Every problem: each file's, prefixed with its name, then the bag-level ones."""
         return [f"{f.path.name}: {p}" for f in self.files for p in f.problems] + list(
             self.problems
         )
 
     def as_dict(self) -> dict[str, Any]:
+        """The record in ``bag info`` form (JSON-ready): verdict, problems, per-file counts."""
         return {
             "ok": self.ok,
             "problems": self.all_problems(),
@@ -284,8 +293,8 @@ class _ChunkTally:
             lost = max(0, n_index - sum(self.found.values()))
             rep.missing += lost
             rep.note(
-                f"chunk at byte {self.offset}: {sum(self.found.values())} messages, its index lists {n_index}"
-                + (f" ({lost} indexed but missing)" if lost else "")
+                f"chunk at byte {self.offset}: {sum(self.found.values())} messages, its index "
+                f"lists {n_index}" + (f" ({lost} indexed but missing)" if lost else "")
             )
 
 
@@ -391,7 +400,8 @@ def read_file(
             rep.note("unfinished file (no footer): the recording did not finish")
         if rep.statistics is not None and rep.statistics != rep.messages:
             rep.note(
-                f"summary statistics claim {rep.statistics} messages; the file holds {rep.messages}"
+                f"summary statistics claim {rep.statistics} messages; the file holds "
+                f"{rep.messages}"
             )
 
 
@@ -422,7 +432,7 @@ class BagReader:
                 self.integrity.problems.append(problem)
 
     def messages(self, topics: Sequence[str] | None = None) -> Iterator[BagMessage]:
-        """Every readable message (optionally of some topics only), file by file in written order."""
+        """Every readable message (optionally of some topics only), file by file as written."""
         wanted = set(topics) if topics else None
         self.integrity.files = []
         self.integrity.problems = [
@@ -450,7 +460,7 @@ class BagReader:
 def iter_messages(
     path: str | os.PathLike[str], topics: Sequence[str] | None = None
 ) -> Iterator[BagMessage]:
-    """Every readable message of a bag, file by file in written order (damage is logged and skipped)."""
+    """Every readable message of a bag, file by file as written (damage logged and skipped)."""
     yield from BagReader(path).messages(topics)
 
 

@@ -68,7 +68,7 @@ def qos_dict(
 
 
 def dump_qos(profiles: Sequence[dict]) -> str:
-    """The channel-metadata form: the YAML sequence as one string (rosbag2's mcap plugin, every version)."""
+    """The channel-metadata form: the YAML sequence as one string (every rosbag2 mcap plugin)."""
     return yaml.safe_dump(
         [dict(p) for p in profiles], default_flow_style=False, sort_keys=False
     ).strip()
@@ -150,7 +150,8 @@ class BagWriter:
                 raise BagError(f"output {d} exists and is not a directory; nothing written")
             if any(d.iterdir()):
                 raise BagError(
-                    f"output directory {d} exists and is not empty; choose another (nothing overwritten)"
+                    f"output directory {d} exists and is not empty; choose another (nothing "
+                    "overwritten)"
                 )
         try:
             d.mkdir(parents=True, exist_ok=True)
@@ -198,7 +199,8 @@ class BagWriter:
         if self._writer is None:
             return
         f = self.files[-1]
-        # as rosbag2's mcap plugin: the BagMetadata encoding without its root key (ros_distro inside)
+        # as rosbag2's mcap plugin: the BagMetadata encoding without its root key (ros_distro
+        # inside)
         self._writer.add_metadata(
             "rosbag2",
             {
@@ -245,7 +247,8 @@ class BagWriter:
             self._guard(self._open_file)
             f = self.files[-1]
         ch = self._channels[topic]
-        # sequence 0, as rosbag2 Jazzy's mcap plugin writes (the publisher's own counter is not kept there)
+        # sequence 0, as rosbag2 Jazzy's mcap plugin writes (the publisher's own counter is not
+        # kept there)
         self._guard(
             lambda: self._writer.add_message(
                 ch,
@@ -276,8 +279,9 @@ class BagWriter:
                 else exc.strerror
             )
             self.failed = BagError(
-                f"cannot write {self.files[-1].path}: {what}; recording stopped. The bag keeps every message up to "
-                f"the last completed chunk: run 'python -m rotor_sim bag repair {self.directory}'"
+                f"cannot write {self.files[-1].path}: {what}; recording stopped. The bag keeps "
+                "every message up to the last completed chunk: run 'python -m rotor_sim bag "
+                f"repair {self.directory}'"
             )
             raise self.failed from None
 

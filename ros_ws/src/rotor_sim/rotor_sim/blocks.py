@@ -34,7 +34,8 @@ POINT_DTYPE = np.dtype([(name, "<f8") for name in FIELD_NAMES])
 POINT_STEP = POINT_DTYPE.itemsize
 #: PointField datatype code of FLOAT64 (sensor_msgs/PointField).
 FLOAT64 = 8
-#: Largest block a reader accepts (samples): 10 s at 100 kHz; anything larger is a malformed message.
+#: Largest block a reader accepts (samples): 10 s at 100 kHz; anything larger is a malformed
+#: message.
 MAX_BLOCK_SAMPLES = 1_000_000
 #: Largest point accepted, bytes (our points are 32 bytes; room for extra fields).
 MAX_POINT_STEP = 4096
@@ -81,7 +82,7 @@ class ProbeBlock:
 
 
 def pack(t: np.ndarray, x: np.ndarray, y: np.ndarray, phase: np.ndarray) -> bytes:
-    """Point data of a block (``width * POINT_STEP`` bytes): rows of little-endian (t, x, y, phase)."""
+    """Block point data (``width * POINT_STEP`` bytes): rows of little-endian (t, x, y, phase)."""
     pts = np.stack((t, x, y, phase), axis=1).astype(
         "<f8", copy=False
     )  # C order: the POINT_DTYPE layout
@@ -218,10 +219,12 @@ def unpack(
 
 
 def stamp_to_ns(sec: int, nanosec: int) -> int:
+    """A ROS time stamp ``(sec, nanosec)`` as integer nanoseconds."""
     return int(sec) * 1_000_000_000 + int(nanosec)
 
 
 def ns_to_stamp(ns: int) -> tuple[int, int]:
+    """Integer nanoseconds as a ROS time stamp ``(sec, nanosec)``, ``nanosec`` in [0, 1e9)."""
     return divmod(int(ns), 1_000_000_000)
 
 

@@ -68,6 +68,7 @@ def _positive_float(name: str):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``python -m rotor_sim`` parser: simulate, analyze, paper, bag info and bag repair."""
     parser = _Parser(prog="python -m rotor_sim", description="rotor_sim offline tools")
     parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -86,7 +87,10 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument(
         "--sample-rate",
         type=_positive_float("--sample-rate"),
-        help=f"output rate, Hz; a whole number of steps (default: every step, at most {DEFAULT_MAX_SAMPLE_RATE:g} Hz)",
+        help=(
+            "output rate, Hz; a whole number of steps (default: every step, at most "
+            f"{DEFAULT_MAX_SAMPLE_RATE:g} Hz)"
+        ),
     )
     sim.add_argument(
         "--set",
@@ -172,6 +176,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_paper(args: argparse.Namespace) -> int:
+    """``paper``: reproduce Simulations 1-5 into ``--out`` (report.md, results.json, figures)."""
     import time
     from pathlib import Path
 
@@ -226,6 +231,7 @@ def cmd_bag_info(args: argparse.Namespace) -> int:
 
 
 def cmd_bag_repair(args: argparse.Namespace) -> int:
+    """``bag repair``: copy a damaged bag's readable messages into a new bag; print the result."""
     import json
     from pathlib import Path
 
@@ -240,6 +246,7 @@ def cmd_bag_repair(args: argparse.Namespace) -> int:
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
+    """``analyze``: condition-monitoring analysis of an ``.npz`` or a bag, as JSON."""
     import json
 
     from .analysis import AnalysisConfig
@@ -271,6 +278,11 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    """``simulate``: integrate one case of Table 1; write the samples to ``.npz`` or ``.csv``.
+
+    On journal contact the samples before it are written and the exit code is
+    ``EXIT_SIMULATION``.
+    """
     from .output import write_samples
     from .simulation import run, steps_per_sample
 
@@ -325,7 +337,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     path = write_samples(args.out, samples, meta)
     if samples.error is not None:
         print(
-            f"rotor_sim simulate: error: {samples.error}; wrote the {len(samples)} samples before it to {path}",
+            f"rotor_sim simulate: error: {samples.error}; wrote the {len(samples)} samples before "
+            f"it to {path}",
             file=sys.stderr,
         )
         return EXIT_SIMULATION
@@ -334,6 +347,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line ``argv`` (default ``sys.argv[1:]``); return the exit code.
+
+    ``EXIT_USAGE`` for a usage, parameter or input error, ``EXIT_SIMULATION`` when
+    the journal hits the wall, 130 on Ctrl-C; every error is one line on stderr.
+    """
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

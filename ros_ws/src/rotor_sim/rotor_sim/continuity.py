@@ -40,6 +40,8 @@ HISTORY = 8
 
 
 class Verdict(enum.Enum):
+    """How a block continues its stream (the table above); ``FIRST`` for its first block."""
+
     FIRST = "first"
     CONTIGUOUS = "contiguous"
     GAP = "gap"
@@ -74,6 +76,7 @@ class StreamContinuity:
         self._recent: deque[tuple] = deque(maxlen=HISTORY)
 
     def reset(self) -> None:
+        """Forget the stream: the next block is judged ``FIRST``."""
         self.last_ns = None
         self._recent.clear()
 

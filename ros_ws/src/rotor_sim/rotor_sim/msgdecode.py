@@ -50,7 +50,7 @@ class MessageDecoder:
             ) from None
 
     def probe_block(self, data: bytes, schema: str = "") -> ProbeBlock:
-        """A serialized ``sensor_msgs/PointCloud2`` probe block as arrays (raises BlockFormatError)."""
+        """A serialized ``sensor_msgs/PointCloud2`` block as arrays (raises BlockFormatError)."""
         try:
             m = self.decode("sensor_msgs/msg/PointCloud2", data, schema)
         except MessageDecodeError as exc:
@@ -73,7 +73,10 @@ class MessageDecoder:
         )
 
     def diagnostics(self, data: bytes, schema: str = "") -> list[dict]:
-        """A serialized ``diagnostic_msgs/DiagnosticArray`` as ``[{level, name, message, hardware_id, values}]``."""
+        """A serialized ``diagnostic_msgs/DiagnosticArray`` as a list of dicts.
+
+        Each status is ``{level, name, message, hardware_id, values}``.
+        """
         m = self.decode("diagnostic_msgs/msg/DiagnosticArray", data, schema)
         return [
             {

@@ -49,6 +49,12 @@ SIGNALS = ("xc", "yc", "xj", "yj")
 
 @dataclass(frozen=True)
 class Job:
+    """One run of the reproduction: a case and bearing under a reading, at a step factor.
+
+    ``dt_factor`` scales the Table's step, ``duration`` (s) replaces the Table's
+    when given, ``plots`` asks for the figures.
+    """
+
     case: int
     bearing: str
     reading: str = "literal"
@@ -58,21 +64,27 @@ class Job:
 
     @property
     def key(self) -> str:
+        """Name of the run in results.json, e.g. ``sim2_cavitated_literal_dt0.5``."""
         half = "" if self.dt_factor == 1.0 else f"_dt{self.dt_factor:g}"
         return f"sim{self.case}_{self.bearing}_{self.reading}{half}"
 
 
 def claims_path() -> Path:
+    """Path of ``paper_claims.yaml`` (what the paper says of each run), beside Table 1."""
     return table_path().with_name("paper_claims.yaml")
 
 
 def load_claims() -> list[dict]:
+    """The paper's claims, one dict per run, from :func:`claims_path`."""
     with open(claims_path(), encoding="utf-8") as fh:
         return yaml.safe_load(fh)["runs"]
 
 
 def spectral_peaks(x: np.ndarray, fs: float, n: int = 5) -> list[dict]:
-    """The ``n`` strongest peaks of the normalised power spectrum of ``x``: frequency (Hz), relative power."""
+    """The ``n`` strongest peaks of the normalised power spectrum of ``x`` sampled at ``fs`` Hz.
+
+    Each peak is a dict of its frequency (Hz) and relative power.
+    """
     if len(x) < 16:
         return []
     # a length with small prime factors (a record of N + 1 samples can be prime: a very slow FFT)
@@ -107,6 +119,7 @@ def spectral_peaks(x: np.ndarray, fs: float, n: int = 5) -> list[dict]:
 
 
 def steady_part(s: Samples) -> slice:
+    """The part of the record spectra and steady-state numbers use: last 10 %, at least 10 s."""
     T = s.t[-1] - s.t[0]
     span = min(T, max(SPECTRUM_MIN, SPECTRUM_FRACTION * T))
     return slice(int(np.searchsorted(s.t, s.t[-1] - span)), None)
@@ -127,7 +140,8 @@ def features(s: Samples, clearance: float, whole_record: bool = False) -> dict:
     for name in SIGNALS:
         out["peaks"][name] = spectral_peaks(s.column(name)[st], fs)
         if whole_record:
-            # the paper does not say which part of the record its spectra use: the whole one, for comparison
+            # the paper does not say which part of the record its spectra use: the whole one, for
+            # comparison
             out["peaks_whole_record"][name] = spectral_peaks(s.column(name), fs)
     xc, yc = s.column("xc")[st], s.column("yc")[st]
     r = np.hypot(xc - xc.mean(), yc - yc.mean())
@@ -186,6 +200,10 @@ def run_job(job: Job, out_dir: str | None) -> dict:
 
 
 def matches(freq: float, peaks: list[dict], min_power: float = 0.01) -> dict | None:
+    """The strongest peak within max(1 Hz, 5 %) of ``freq`` (Hz).
+
+    Only peaks of at least ``min_power`` (relative power) count; None if there is none.
+    """
     tol = max(1.0, 0.05 * freq)
     best = None
     for p in peaks:
@@ -203,7 +221,8 @@ def verdict(
         c = res["contact"]
         return (
             "differs",
-            f"the journal reached the wall at t = {c['time']:.4g} s (epsilon {c['eccentricity']:.5f})",
+            f"the journal reached the wall at t = {c['time']:.4g} s (epsilon "
+            f"{c['eccentricity']:.5f})",
         )
     reasons = []
     allpeaks = [p for name in SIGNALS for p in res[peaks].get(name, [])]
@@ -230,12 +249,14 @@ def verdict(
             fb = {round(p["frequency"], 1) for p in other["peaks"]["xc"][:3]}
             if abs(a - b) <= 0.05 * max(a, b) and fa == fb:
                 reasons.append(
-                    f"the final motion equals Simulation {ref}'s (orbit radius {a:.3g} m, same lines)"
+                    f"the final motion equals Simulation {ref}'s (orbit radius {a:.3g} m, same "
+                    "lines)"
                 )
     return ("agrees", "") if not reasons else ("differs", "; ".join(reasons))
 
 
 def convergence(res: dict, half: dict | None) -> dict:
+    """How far a run moves at half its step (``half``): shifts and verdict; {} without one."""
     if half is None:
         return {}
     out: dict[str, Any] = {"dt_half": half["dt"]}
@@ -260,7 +281,8 @@ def convergence(res: dict, half: dict | None) -> dict:
     r1, r2 = res["disc_orbit"]["radius_mean"], half["disc_orbit"]["radius_mean"]
     e1, e2 = res["journal_eps"]["steady_max"], half["journal_eps"]["steady_max"]
     rel = abs(r1 - r2) / max(abs(r2), 1e-300)
-    # converged: the dominant line stays within 1.5 bins or 0.1 %, the orbit within 5 %, epsilon within 0.01
+    # converged: the dominant line stays within 1.5 bins or 0.1 %, the orbit within 5 %, epsilon
+    # within 0.01
     out.update(
         dominant_shift_hz=abs(f1 - f2),
         radius_change_rel=rel,
@@ -274,6 +296,10 @@ def convergence(res: dict, half: dict | None) -> dict:
 
 
 def plan(duration: float | None, with_convergence: bool, with_readings: bool) -> list[Job]:
+    """The jobs: every case and bearing, plus half-step and alternative-reading repeats.
+
+    ``duration`` (s) replaces the Table's when given.
+    """
     jobs = []
     for case in sorted(load_table()):
         for bearing in ("uncavitated", "cavitated"):
@@ -295,7 +321,7 @@ def reproduce(
     with_readings: bool = True,
     progress: Callable[[int, int, str], None] | None = None,
 ) -> dict:
-    """Run everything, write figures, results.json and report.md into ``out``; return the results."""
+    """Run everything; write figures, results.json and report.md into ``out``; return results."""
     out.mkdir(parents=True, exist_ok=True)
     todo = plan(duration, with_convergence, with_readings)
     table = load_table()
@@ -362,6 +388,7 @@ def _peaks_text(res: dict, name: str = "xc", n: int = 3, which: str = "peaks") -
 
 
 def render_report(rows, summary) -> str:
+    """The text of report.md: the paper's claims against the runs, verdicts, readings examined."""
     dur = summary.get("duration")
     span = (
         "the Table's durations and steps"
@@ -371,10 +398,11 @@ def render_report(rows, summary) -> str:
     L = [
         "# Reproduction of Simulations 1–5 (seed paper, Table 1)",
         "",
-        f"Ten runs at {span} ({summary['total_steps']:.3g} RK4 steps in all, with the "
-        f"half-step and alternative-reading repeats), {summary['wall_time_s']:.1f} s wall on {summary['workers']} "
-        "worker(s).  Spectra and steady-state numbers come from the last 10 % of each record (at least 10 s); "
-        "peaks are of the normalised power spectrum, relative power in brackets.",
+        f"Ten runs at {span} ({summary['total_steps']:.3g} RK4 steps in all, with the half-step "
+        f"and alternative-reading repeats), {summary['wall_time_s']:.1f} s wall on "
+        f"{summary['workers']} worker(s).  Spectra and steady-state numbers come from the last "
+        "10 % of each record (at least 10 s); peaks are of the normalised power spectrum, "
+        "relative power in brackets.",
         "",
         "| run | the paper says | this project computes | verdict |",
         "|---|---|---|---|",
@@ -386,8 +414,8 @@ def render_report(rows, summary) -> str:
         else:
             got = (
                 f"disc x: {_peaks_text(r)}; journal x: {_peaks_text(r, 'xj')}; disc orbit radius "
-                f"{r['disc_orbit']['radius_mean']:.3g} m; journal ε {r['journal_eps']['steady_min']:.3f}–"
-                f"{r['journal_eps']['steady_max']:.3f}"
+                f"{r['disc_orbit']['radius_mean']:.3g} m; journal ε "
+                f"{r['journal_eps']['steady_min']:.3f}–{r['journal_eps']['steady_max']:.3f}"
             )
         v = r["verdict"] + (f": {r['reason']}" if r["reason"] else "")
         L.append(f"| {name} | {c['quote']} | {got} | {v} |")
@@ -395,8 +423,9 @@ def render_report(rows, summary) -> str:
         "",
         "## Convergence (the same run at half the step)",
         "",
-        "Converged means: the dominant disc line moves by at most 1.5 spectral bins or 0.1 %, the disc orbit "
-        "radius by at most 5 % and the journal's largest eccentricity ratio by at most 0.01.",
+        "Converged means: the dominant disc line moves by at most 1.5 spectral bins or 0.1 %, the "
+        "disc orbit radius by at most 5 % and the journal's largest eccentricity ratio by at most "
+        "0.01.",
         "",
         "| run | dt | result |",
         "|---|---|---|",
@@ -408,8 +437,8 @@ def render_report(rows, summary) -> str:
         elif "dominant_shift_hz" in cv:
             text = (
                 f"{'converged' if cv['converged'] else '**not converged**'}: dominant line moves "
-                f"{cv['dominant_shift_hz']:.3g} Hz, disc orbit radius {100 * cv['radius_change_rel']:.2g} %, "
-                f"journal ε {cv['journal_eps_change']:.2g}"
+                f"{cv['dominant_shift_hz']:.3g} Hz, disc orbit radius "
+                f"{100 * cv['radius_change_rel']:.2g} %, journal ε {cv['journal_eps_change']:.2g}"
             )
         else:
             text = (
@@ -420,7 +449,8 @@ def render_report(rows, summary) -> str:
         "",
         "## Interpretation: the supply-pressure term 2RLp0 of Eq. (7)",
         "",
-        "| case | W = m g per bearing | 2 R L p0 (p0 = 2 bar) | ratio | cavitated, literal | cavitated, p0 = 0 |",
+        "| case | W = m g per bearing | 2 R L p0 (p0 = 2 bar) | ratio | cavitated, literal | "
+        "cavitated, p0 = 0 |",
         "|---|---|---|---|---|---|",
     ]
     for c, r, alt in rows:
@@ -444,32 +474,37 @@ def render_report(rows, summary) -> str:
     big = [k for k, v in ratios.items() if v > 1]
     L += [
         "",
-        "With p0 = 2 bar the constant tangential term 2RLp0 of Eq. (7) acts whatever the eccentricity; it "
-        f"exceeds the static load W in case(s) {', '.join(map(str, big)) or 'none'} (up to "
-        f"{max(ratios.values()):.3g} × W), where it drives the journal round the bearing rather than letting "
-        "the film carry the load.  Compare the two last columns to see whether the literal value or "
-        "p0 = 0 (the named reading `no_supply_pressure`, i.e. `--set supply_pressure=0`) reproduces what the "
-        "paper reports; the Table's literal value stays the default case data.",
+        "With p0 = 2 bar the constant tangential term 2RLp0 of Eq. (7) acts whatever the "
+        "eccentricity; it exceeds the static load W in case(s) "
+        f"{', '.join(map(str, big)) or 'none'} (up to {max(ratios.values()):.3g} × W), where it "
+        "drives the journal round the bearing rather than letting the film carry the load.  "
+        "Compare the two last columns to see whether the literal value or p0 = 0 (the named "
+        "reading `no_supply_pressure`, i.e. `--set supply_pressure=0`) reproduces what the paper "
+        "reports; the Table's literal value stays the default case data.",
         "",
         "## Interpretation: the weight per bearing",
         "",
-        "Table 1's m is read as the disc mass per bearing (the disc is 2m, Fig. 1) and W = m g as the load per "
-        "bearing.  The reading `double_weight` (W = 2 m g per bearing) gives:",
+        "Table 1's m is read as the disc mass per bearing (the disc is 2m, Fig. 1) and W = m g as "
+        "the load per bearing.  The reading `double_weight` (W = 2 m g per bearing) gives:",
         "",
         "| run | literal (W = m g) | double_weight (W = 2 m g) |",
         "|---|---|---|",
     ]
+
+    def fmt(x):
+        return x["verdict"] + (f" ({x['reason']})" if x["reason"] else "")
+
     for c, r, _ in rows:
         dw = summary["runs"].get(f"sim{c['case']}_{c['bearing']}_double_weight")
         if dw is None:
             continue
-        fmt = lambda x: x["verdict"] + (f" ({x['reason']})" if x["reason"] else "")
         L.append(f"| Sim. {c['case']} {c['bearing']} | {fmt(r)} | {fmt(dw)} |")
     L += [
         "",
         "## Interpretation: the part of the record the spectra come from",
         "",
-        "The paper does not say.  Verdicts with the spectra of the whole record instead of its last 10 %:",
+        "The paper does not say.  Verdicts with the spectra of the whole record instead of its "
+        "last 10 %:",
         "",
         "| run | last 10 % | whole record | whole-record disc x peaks |",
         "|---|---|---|---|",
@@ -484,9 +519,10 @@ def render_report(rows, summary) -> str:
         )
     L += [
         "",
-        "Other readings kept literal: W = m g per bearing (the Nomenclature's 2m disc and 2W load); "
-        "ω = 2π × the Table's Hz (Simulations 3–5's 15.92 and 31.83 Hz are 100 and 200 rad/s); "
-        "Eq. (5) as printed, without the factor π of the classical full-film short bearing.",
+        "Other readings kept literal: W = m g per bearing (the Nomenclature's 2m disc and 2W "
+        "load); ω = 2π × the Table's Hz (Simulations 3–5's 15.92 and 31.83 Hz are 100 and 200 "
+        "rad/s); Eq. (5) as printed, without the factor π of the classical full-film short "
+        "bearing.",
         "",
     ]
     return "\n".join(L)

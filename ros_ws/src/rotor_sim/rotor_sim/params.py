@@ -50,7 +50,10 @@ class ParamSpec:
 def _range(
     lo: float, hi: float, lo_open: bool = False, zero_ok: bool = False
 ) -> tuple[Callable[[float], bool], str]:
-    """A check and its text for ``lo < v <= hi`` (``lo_open``) or ``lo <= v <= hi``; optionally also exactly 0."""
+    """A check and its text for ``lo < v <= hi`` (``lo_open``) or ``lo <= v <= hi``.
+
+    With ``zero_ok`` exactly 0 passes too.
+    """
 
     def check(v: float) -> bool:
         return (zero_ok and v == 0.0) or ((lo < v) if lo_open else (lo <= v)) and v <= hi
@@ -276,7 +279,7 @@ class RotorParams:
         return params
 
     def replace(self, **changes: Any) -> "RotorParams":
-        """Return a validated copy with ``changes`` (dotted names allowed via ``with_overrides``)."""
+        """Return a validated copy with ``changes`` (dotted names: use ``with_overrides``)."""
         return self.with_overrides(changes)
 
     def with_overrides(self, overrides: Mapping[str, Any]) -> "RotorParams":
@@ -300,7 +303,8 @@ class RotorParams:
         if e0 >= self.wall_eccentricity * self.clearance:
             raise ParameterError(
                 "initial.yj",
-                f"initial journal eccentricity |(xj, yj)| = {e0:g} m must be < clearance = {self.clearance:g} m"
+                f"initial journal eccentricity |(xj, yj)| = {e0:g} m must be < clearance = "
+                f"{self.clearance:g} m"
                 + (
                     ""
                     if self.wall_eccentricity == 1.0

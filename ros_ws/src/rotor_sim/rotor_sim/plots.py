@@ -36,6 +36,11 @@ def _first(n: int) -> slice:
 
 
 def run_figures(s, cfg, out: Path, key: str, steady: slice) -> list[str]:
+    """Draw the waveform, orbit, phase and spectrum figures of run ``key`` into ``out``.
+
+    ``steady`` selects the samples of the orbits' and the spectrum's steady part.
+    Returns the file names written.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

@@ -75,24 +75,26 @@ class ProbeConfig:
         ParameterError
             Naming the setting (``probe.<name>``).
         """
-        for name, spec in PROBE_SETTINGS.items():
+        for name, setting in PROBE_SETTINGS.items():
             value = getattr(self, name)
             if name == "seed":
                 if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value < 2**63:
                     raise ParameterError(
                         "probe.seed",
-                        f"{value!r} is out of range: must be an integer {spec.allowed}",
+                        f"{value!r} is out of range: must be an integer {setting.allowed}",
                     )
                 continue
             check_value(name, value, PROBE_SETTINGS, label=f"probe.{name}")
         if abs(math.sin(math.radians(self.y_angle - self.x_angle))) < 1e-3:
             raise ParameterError(
                 "probe.y_angle",
-                f"X and Y probes at {self.x_angle:g} and {self.y_angle:g} deg are parallel; they must differ",
+                f"X and Y probes at {self.x_angle:g} and {self.y_angle:g} deg are parallel; they "
+                "must differ",
             )
 
     @property
     def ideal(self) -> bool:
+        """True when the probes add nothing to the motion: no noise, gap offset or runout."""
         return self.noise_rms == 0.0 and self.gap_offset == 0.0 and self.runout == 0.0
 
 

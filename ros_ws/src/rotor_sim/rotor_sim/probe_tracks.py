@@ -1,4 +1,4 @@
-"""The probe topics of a bag as continuous arrays per plane, with gaps, duplicates and restarts listed.
+"""The probe topics of a bag as continuous arrays per plane; gaps, duplicates, restarts listed.
 
 Blocks are taken in the order they were recorded and judged by the rule of
 :mod:`rotor_sim.continuity` (the same rule the analyzer applies live).  A
@@ -101,6 +101,7 @@ class TrackBuilder:
         self.stopped = False  # after a restart: later runs are not appended
 
     def add(self, block: ProbeBlock) -> None:
+        """Take a block's new samples; count duplicates, gaps, restarts (later runs dropped)."""
         if not len(block):
             return
         if self.period_ns is None:
@@ -144,11 +145,15 @@ class TrackBuilder:
             self.blocks.append(block)
 
     def track(self) -> ProbeTrack:
-        cat = lambda key: (
-            np.concatenate([getattr(b, key) for b in self.blocks])  # noqa: E731
-            if self.blocks
-            else np.empty(0)
-        )
+        """The track so far (its arrays are empty when samples are not kept)."""
+
+        def cat(key):
+            return (
+                np.concatenate([getattr(b, key) for b in self.blocks])
+                if self.blocks
+                else np.empty(0)
+            )
+
         t = np.concatenate([b.times for b in self.blocks]) if self.blocks else np.empty(0)
         rate = 1e9 / self.period_ns if self.period_ns else float("nan")
         tr = ProbeTrack(
@@ -169,13 +174,14 @@ class TrackBuilder:
         return tr
 
     def summary(self) -> dict:
+        """The track in ``bag info`` form; sample count and span are right even without samples."""
         out = self.track().summary()
         out.update(samples=self.samples, from_s=self.first, to_s=self.last)
         return out
 
 
 class ProbeCollector:
-    """Feeds the probe messages of a bag, as they stream by, into one :class:`TrackBuilder` per topic."""
+    """Feeds a bag's probe messages, as they stream by, to one :class:`TrackBuilder` per topic."""
 
     def __init__(self, keep_samples: bool = True) -> None:
         self.keep = keep_samples

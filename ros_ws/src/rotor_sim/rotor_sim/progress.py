@@ -27,6 +27,7 @@ class ProgressBar:
         self._last = -1.0
 
     def __call__(self, fraction: float) -> None:
+        """Redraw the bar at ``fraction`` (0-1) done, at most every 0.1 s until complete."""
         if not self.enabled:
             return
         now = time.monotonic()
@@ -43,6 +44,7 @@ class ProgressBar:
         self.stream.flush()
 
     def close(self) -> None:
+        """End the bar's line, if a bar was drawn."""
         if self.enabled:
             self.stream.write("\n")
             self.stream.flush()

@@ -44,6 +44,11 @@ class PlaneSignal:
 
 @dataclass
 class SignalSet:
+    """Signals to analyze, with what is known of the machine and where they came from.
+
+    ``speed`` and ``natural_frequency`` in Hz, ``clearance`` in m; None when unknown.
+    """
+
     planes: list[PlaneSignal]
     speed: float | None
     natural_frequency: float | None
@@ -60,7 +65,8 @@ _NPY_MAGIC = b"\x93NUMPY"
 #: refused by allow_pickle=False (ValueError), a zip method zipfile lacks (NotImplementedError).
 #: Only these are turned into an InputError; anything else is a bug and keeps its traceback.
 _READ_ERRORS = (OSError, EOFError, ValueError, zipfile.BadZipFile, zlib.error, NotImplementedError)
-#: Largest |t| accepted, s: block stamps are int64 nanoseconds (9.22e18 ns); Unix times (1.7e9 s) fit.
+#: Largest |t| accepted, s: block stamps are int64 nanoseconds (9.22e18 ns); Unix times (1.7e9 s)
+#: fit.
 _T_LIMIT = 9e9
 #: Arrays of the two layouts, in the order they are checked and named in messages.
 _SIMULATE_ARRAYS = ("t", "xc", "yc", "xj", "yj")
@@ -91,8 +97,9 @@ def _describe(a: np.ndarray) -> str:
 def _open_npz(path: Path) -> np.lib.npyio.NpzFile:
     """The ``.npz`` archive at ``path``; :class:`InputError` saying why when it is not one.
 
-    The first bytes are looked at before numpy is: numpy reads anything that is neither a zip nor an
-    ``.npy`` as a pickle, and its refusal ("contains pickled data") would mislead about random bytes.
+    The first bytes are looked at before numpy is: numpy reads anything that is neither a zip
+    nor an ``.npy`` as a pickle, and its refusal ("contains pickled data") would mislead about
+    random bytes.
     """
     try:
         with open(path, "rb") as fh:
@@ -205,7 +212,7 @@ def _number(path: Path, what: str, value: Any, zero_ok: bool = False) -> float:
 
 
 def _params(path: Path, z: np.lib.npyio.NpzFile) -> dict[str, Any]:
-    """The ``params`` of the ``metadata`` array (a JSON object in a string, as simulate writes it)."""
+    """The ``params`` of the ``metadata`` array (a JSON object in a string, as simulate writes)."""
     a = _member(path, z, "metadata")
     if a.dtype.kind not in "US" or a.size != 1:
         raise InputError(
@@ -247,10 +254,10 @@ def _npz(path: Path) -> SignalSet:
     Raises
     ------
     InputError
-        The file is not a readable archive, lacks the arrays of both layouts, or holds values that are
-        not one signal: arrays that are not real, finite and 1-D, of unequal lengths, times that do
-        not increase, a speed that is not a finite number > 0 where one is needed, metadata that is
-        not a JSON object.  The message names the file and the array.
+        The file is not a readable archive, lacks the arrays of both layouts, or holds values
+        that are not one signal: arrays that are not real, finite and 1-D, of unequal lengths,
+        times that do not increase, a speed that is not a finite number > 0 where one is needed,
+        metadata that is not a JSON object.  The message names the file and the array.
     """
     with _open_npz(path) as z:
         files = set(z.files)
@@ -326,8 +333,8 @@ def load_signals(path: str | Path) -> SignalSet:
     if p.suffix.lower() == ".npz":
         return _npz(p)
     if p.is_file() and p.suffix.lower() != ".mcap":
-        # an MCAP file under another name is still read; anything else gets a message about its type
-        # rather than "not a bag" (e.g. the .csv that simulate also writes)
+        # an MCAP file under another name is still read; anything else gets a message about its
+        # type rather than "not a bag" (e.g. the .csv that simulate also writes)
         from .bag_reader import MAGIC
 
         try:

@@ -57,8 +57,9 @@ def steps_per_sample(dt: float, sample_rate: float | None, max_rate: float | Non
     if stride is None:
         raise ParameterError(
             "sample_rate",
-            f"{sample_rate:g} Hz is not a whole number of steps of dt = {dt:g} s "
-            f"(1/(rate*dt) = {ratio:.6g}); use 1/(n*dt) for a whole n >= 1, e.g. {1.0 / (max(1, round(ratio)) * dt):g} Hz",
+            f"{sample_rate:g} Hz is not a whole number of steps of dt = {dt:g} s (1/(rate*dt) = "
+            f"{ratio:.6g}); use 1/(n*dt) for a whole n >= 1, e.g. "
+            f"{1.0 / (max(1, round(ratio)) * dt):g} Hz",
         )
     return stride
 
@@ -322,7 +323,9 @@ def run(
     progress: Callable[[float], None] | None = None,
     chunk_steps: int = 1 << 18,
 ) -> Samples:
-    """Integrate from the initial conditions for ``duration`` s; samples every ``stride`` steps, t = 0 included.
+    """Integrate from the initial conditions for ``duration`` s; sample every ``stride`` steps.
+
+    The samples include t = 0.
 
     ``progress`` (if given) is called with the fraction done after every chunk.
     On journal contact the result ends at the last good sample and carries the

@@ -98,7 +98,7 @@ class SimulatorConfig:
         values: Mapping[str, Any],
         table: Mapping[int, CaseData] | None = None,
     ) -> "SimulatorConfig":
-        """Build from flat values: physical names, ``probe.<name>`` and :data:`SIMULATOR_SETTINGS` names.
+        """Build from flat values: physical names, ``probe.<name>``, :data:`SIMULATOR_SETTINGS`.
 
         Raises
         ------
@@ -119,9 +119,10 @@ class SimulatorConfig:
         if n_block > MAX_BLOCK_SAMPLES or n_block * stride > MAX_BLOCK_STEPS:
             raise ParameterError(
                 "publish_rate" if n_block > MAX_BLOCK_SAMPLES else "dt",
-                f"a block would hold {n_block} samples of {stride} RK4 steps each (dt {run.dt:g} s, "
-                f"{sample_rate:g} Hz); the limits are {MAX_BLOCK_SAMPLES} samples and {MAX_BLOCK_STEPS} steps per "
-                "block: raise publish_rate, lower sample_rate or raise dt",
+                f"a block would hold {n_block} samples of {stride} RK4 steps each (dt "
+                f"{run.dt:g} s, {sample_rate:g} Hz); the limits are {MAX_BLOCK_SAMPLES} samples "
+                f"and {MAX_BLOCK_STEPS} steps per block: raise publish_rate, lower sample_rate or "
+                "raise dt",
             )
         probe = ProbeConfig(
             **{n: values.get(f"probe.{n}", getattr(ProbeConfig(), n)) for n in PROBE_SETTINGS}

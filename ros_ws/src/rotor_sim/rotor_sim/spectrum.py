@@ -91,6 +91,7 @@ class FullSpectrum:
 
     @property
     def df(self) -> float:
+        """Frequency resolution (bin spacing), Hz."""
         return float(self.frequency[1] - self.frequency[0])
 
     def normalized_power(self, which: str) -> np.ndarray:

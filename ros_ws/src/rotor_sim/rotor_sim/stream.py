@@ -49,8 +49,8 @@ def block_size(sample_rate: float, publish_rate: float) -> int:
     if n is None:
         raise ParameterError(
             "publish_rate",
-            f"{publish_rate:g} blocks/s does not divide sample_rate = {sample_rate:g} Hz into whole blocks "
-            f"(ratio {ratio:.6g}); allowed: sample_rate / n for whole n >= 1",
+            f"{publish_rate:g} blocks/s does not divide sample_rate = {sample_rate:g} Hz into "
+            f"whole blocks (ratio {ratio:.6g}); allowed: sample_rate / n for whole n >= 1",
         )
     return n
 
@@ -126,6 +126,7 @@ class RigStream:
 
     @property
     def error(self) -> SimulationError | None:
+        """The simulation error (journal contact) that stopped the model, or None."""
         return self.sim.error
 
     @property
@@ -139,10 +140,11 @@ class RigStream:
         return self.time_ns * 1e-9
 
     def stream_time(self, model_time: float) -> float:
-        """Stream time (s) of a time of the current model run (the model restarts at 0 after a reset)."""
+        """Stream time (s) of a time (s) of the current model run, which restarts at 0 on reset."""
         return self._offset_ns * 1e-9 + model_time
 
     def set_probe(self, config: ProbeConfig) -> None:
+        """Use ``config`` for both probe pairs from the next block on (noise streams continue)."""
         for p in self.probes.values():
             p.set_config(config)
 

@@ -26,7 +26,8 @@ from ..cases import resolve_run
 from ..errors import ParameterError
 
 SPECTRUM_FIELDS = ("frequency", "forward", "backward", "x_power", "y_power")
-#: Scalar features published as std_msgs/Float64 on analysis/<plane>/<name> (plottable by name anywhere).
+#: Scalar features published as std_msgs/Float64 on analysis/<plane>/<name> (plottable by name
+#: anywhere).
 SCALARS = (
     "speed",
     "amp_1x_x",
@@ -204,7 +205,8 @@ class AnalyzerNode(RotorSimNode):
         self.planes = {}
         for p in planes:
             st = _PlaneState(PlaneAnalyzer(p, cfg))
-            # serialized: decoding the block straight to arrays costs a tenth of rclpy's message objects
+            # serialized: decoding the block straight to arrays costs a tenth of rclpy's message
+            # objects
             st.sub = self.create_subscription(
                 PointCloud2, f"probes/{p}", lambda m, p=p: self._on_block(p, m), qos, raw=True
             )
@@ -220,7 +222,8 @@ class AnalyzerNode(RotorSimNode):
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", rc.STATE_QOS)
         self.create_timer(1.0, self._check_stale)
         self.get_logger().info(
-            f"analysing {', '.join(planes)}: window {cfg.window:g} s, {cfg.update_rate:g} updates/s, natural frequency "
+            f"analysing {', '.join(planes)}: window {cfg.window:g} s, {cfg.update_rate:g} "
+            "updates/s, natural frequency "
             + (f"{cfg.natural_frequency:.4g} Hz" if cfg.natural_frequency else "unknown")
         )
 
@@ -249,7 +252,8 @@ class AnalyzerNode(RotorSimNode):
     def _event(self, plane: str, ev: StreamEvent) -> None:
         st = self.planes[plane]
         st.event, st.event_until = ev, time.monotonic() + EVENT_HOLD
-        # one call site per severity: rclpy refuses a call site whose severity changes between calls
+        # one call site per severity: rclpy refuses a call site whose severity changes between
+        # calls
         if ev.level >= 2:
             self.get_logger().error(ev.reason, throttle_duration_sec=1.0)
         else:
@@ -263,7 +267,8 @@ class AnalyzerNode(RotorSimNode):
         f = rep.features
         stamp = int(round(f.t_end * 1e9))
         frame = FRAMES.get(plane, plane)
-        # spectra (about 200 kB each) at most spectrum_rate per second of signal, data-driven like the reports
+        # spectra (about 200 kB each) at most spectrum_rate per second of signal, data-driven like
+        # the reports
         if (
             self.spectrum_period
             and f.t_end - st.last_spectrum >= self.spectrum_period - 0.5 / self.cfg.update_rate
@@ -367,6 +372,7 @@ class _PlaneState:
 
 
 def main(args=None, stop=None) -> None:
+    """Run an :class:`AnalyzerNode` until it is done or stopped; exit with its code."""
     run_node(AnalyzerNode, args, stop)
 
 

@@ -80,8 +80,8 @@ class RotorSimNode(Node):
             close = difflib.get_close_matches(name, sorted(known), n=1, cutoff=0.6)
             hint = f"; did you mean {close[0]!r}?" if close else ""
             raise StartupError(
-                f"unknown parameter {name!r}{hint} (the parameters of '{self.NODE_NAME}' are listed in the "
-                f"README, or by `ros2 param list` while it runs)"
+                f"unknown parameter {name!r}{hint} (the parameters of '{self.NODE_NAME}' are "
+                "listed in the README, or by `ros2 param list` while it runs)"
             )
 
     def close(self) -> None:

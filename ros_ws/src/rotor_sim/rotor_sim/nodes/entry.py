@@ -19,22 +19,27 @@ def _run(module: str) -> None:
 
 
 def simulator() -> None:
+    """``ros2 run rotor_sim simulator``: :func:`.simulator_node.main` after the stop handlers."""
     _run("simulator_node")
 
 
 def analyzer() -> None:
+    """``ros2 run rotor_sim analyzer``: :func:`.analyzer_node.main` after the stop handlers."""
     _run("analyzer_node")
 
 
 def recorder() -> None:
+    """``ros2 run rotor_sim recorder``: :func:`.recorder_node.main` after the stop handlers."""
     _run("recorder_node")
 
 
 def player() -> None:
+    """``ros2 run rotor_sim player``: :func:`.player_node.main` after the stop handlers."""
     _run("player_node")
 
 
 def rig() -> None:
+    """``ros2 run rotor_sim rig``: :func:`.rig.main` after the stop handlers."""
     stop = StopRequest().install()
     from .rig import main
 

@@ -17,6 +17,8 @@ from ..bag import BagError, BagReader, topics_of
 
 
 class PlayerNode(RotorSimNode):
+    """Replays a bag's messages on their recorded topics, with their QoS and timing."""
+
     NODE_NAME = "player"
 
     def __init__(self) -> None:
@@ -37,7 +39,8 @@ class PlayerNode(RotorSimNode):
                 rc.ParamDef(
                     "clock",
                     False,
-                    "publish /clock from the bag's log times (the recorded /clock is then not replayed)",
+                    "publish /clock from the bag's log times (the recorded /clock is then not "
+                    "replayed)",
                 ),
                 rc.ParamDef(
                     "clock_rate",
@@ -149,6 +152,7 @@ class PlayerNode(RotorSimNode):
 
 
 def main(args=None, stop=None) -> None:
+    """Run a :class:`PlayerNode` until the bag ends or a stop signal; exit with its code."""
     run_node(PlayerNode, args, stop)
 
 

@@ -25,6 +25,8 @@ DEFAULT_EXCLUDE = ["analysis/*/spectrum"]
 
 
 class RecorderNode(RotorSimNode):
+    """Records the topics matching its patterns, serialized, into a rosbag2 MCAP bag."""
+
     NODE_NAME = "recorder"
     #: On a stop, keep writing what DDS already delivered for up to this long (s).
     DRAIN_SECONDS = 3.0
@@ -83,7 +85,10 @@ class RecorderNode(RotorSimNode):
         except BagError as exc:
             raise StartupError(str(exc)) from None
         ns = self.get_namespace().rstrip("/")
-        absolute = lambda pats: [p if p.startswith("/") else f"{ns}/{p}" for p in pats if p]  # noqa: E731
+
+        def absolute(pats):
+            return [p if p.startswith("/") else f"{ns}/{p}" for p in pats if p]
+
         self.patterns = absolute(v("topics"))
         self.excluded = absolute(v("exclude"))
         if not self.patterns:
@@ -92,8 +97,9 @@ class RecorderNode(RotorSimNode):
             )
         self.subs: dict[str, object] = {}
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
-        # housekeeping on wall time: with use_sim_time a /clock-driven timer would wait for the very
-        # recording it is meant to start (deadlock with a simulator that waits for subscribers)
+        # housekeeping on wall time: with use_sim_time a /clock-driven timer would wait for the
+        # very recording it is meant to start (deadlock with a simulator that waits for
+        # subscribers)
         wall = rc.steady_clock()
         self.create_timer(0.5, self._discover, clock=wall)
         self.create_timer(1.0, self._flush, clock=wall)
@@ -118,7 +124,8 @@ class RecorderNode(RotorSimNode):
             best_effort = any(
                 i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos
             )
-            # reliable publishers: KEEP_ALL, so DDS flow control rather than a queue overflow decides
+            # reliable publishers: KEEP_ALL, so DDS flow control rather than a queue overflow
+            # decides
             qos = (
                 QoSProfile(
                     history=HistoryPolicy.KEEP_LAST,
@@ -143,7 +150,10 @@ class RecorderNode(RotorSimNode):
             self.get_logger().info(f"recording {name} [{types[0]}]")
 
     def _on_msg(self, topic: str, data: bytes, info: dict) -> None:
-        """As rosbag2 records: log time = reception (sim time under use_sim_time), publish time = the sender's."""
+        """Write one message as rosbag2 records it.
+
+        Log time is the reception time (sim time under use_sim_time), publish time the sender's.
+        """
         self.activity += 1
         if self.writer.failed is not None:
             return
@@ -170,6 +180,7 @@ class RecorderNode(RotorSimNode):
             self.done.set_result(1)
 
     def close(self) -> None:
+        """Finish the bag (files and ``metadata.yaml``) and log what it holds."""
         logger = self.get_logger()
         try:
             path = self.writer.close()
@@ -180,6 +191,7 @@ class RecorderNode(RotorSimNode):
 
 
 def main(args=None, stop=None) -> None:
+    """Run a :class:`RecorderNode` until a stop signal or a write failure; exit with its code."""
     run_node(RecorderNode, args, stop)
 
 

@@ -1,4 +1,5 @@
-"""``ros2 run rotor_sim rig``: the whole rig -- simulator, analyzer and recorder -- from one's shell.
+"""``ros2 run rotor_sim rig``: the whole rig -- simulator, analyzer and recorder -- from one's
+shell.
 
 Starts the three executables installed beside this one as child processes
 (ROS 2 launch is not on the package registries; ``launch/rig.launch.py`` does
@@ -47,7 +48,7 @@ def _bag_exists(out: Path) -> bool:
 
 def _parse(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(
-        prog="ros2 run rotor_sim rig", description=__doc__.splitlines()[0]
+        prog="ros2 run rotor_sim rig", description=" ".join(__doc__.split("\n\n")[0].split())
     )
     ap.add_argument("--case", type=int, default=2, help="Table 1 case (default 2)")
     ap.add_argument("--bearing", default="uncavitated", help="uncavitated (default) or cavitated")
@@ -74,12 +75,14 @@ class Rig:
                 )
 
     def failed(self) -> tuple[str, int] | None:
+        """``(name, exit code)`` of the first child that exited non-zero; None if none did."""
         for name, p in self.procs.items():
             if p.poll() not in (None, 0):
                 return name, p.returncode
         return None
 
     def stop(self, names: list[str], timeout: float) -> None:
+        """SIGINT the named children; wait up to ``timeout`` s for them, then kill the rest."""
         procs = [self.procs[n] for n in names if n in self.procs]
         for p in procs:
             if p.poll() is None:
@@ -97,25 +100,36 @@ class Rig:
                 p.wait()
 
     def stop_all(self) -> None:
+        """Stop the simulator first (it waits for its subscribers), then analyzer and recorder."""
         self.stop(["simulator"], STOP_TIMEOUT["simulator"])
         self.stop(["analyzer", "recorder"], STOP_TIMEOUT["others"])
 
 
 def main(argv: list[str] | None = None, stop: StopRequest | None = None) -> int:
+    """Start the rig and supervise it until a stop signal, a failed child or the end of the run.
+
+    Returns the exit code: 0, 2 when the output directory is taken, or the
+    first failed child's code.
+    """
     stop = stop or StopRequest().install()
     a = _parse(argv)
     here = Path(sys.argv[0]).resolve().parent
-    exe = lambda name: str(here / name) if (here / name).exists() else name  # noqa: E731
+
+    def exe(name):
+        return str(here / name) if (here / name).exists() else name
+
     extra = [x for x in a.sim_args if x != "--"]
     out = Path(a.out or f"rotor_sim_{datetime.now().strftime('%Y%m%d_%H%M%S')}")
     if not a.no_record and out.exists() and (not out.is_dir() or any(out.iterdir())):
         print(
-            f"rig: output {out} exists and is not an empty directory; choose another (nothing started)",
+            f"rig: output {out} exists and is not an empty directory; choose another (nothing "
+            "started)",
             file=sys.stderr,
         )
         return 2
     cmds = {
-        # the simulator starts once analyzer and recorder listen, so the bag holds the run from t = 0
+        # the simulator starts once analyzer and recorder listen, so the bag holds the run from
+        # t = 0
         "simulator": [
             exe("simulator"),
             "--ros-args",

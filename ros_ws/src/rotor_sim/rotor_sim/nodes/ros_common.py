@@ -17,7 +17,7 @@ from typing import Any, Iterable
 import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType, SetParametersResult
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -64,7 +64,7 @@ def qos_to_dict(q) -> dict:
 
 
 def qos_from_dict(d: dict) -> QoSProfile:
-    """The QoSProfile a recorded ``offered_qos_profiles`` entry describes (defaults for what is missing)."""
+    """The QoSProfile a recorded ``offered_qos_profiles`` entry describes (defaults if missing)."""
     from rclpy.qos import LivelinessPolicy
 
     def enum(cls, key, default):
@@ -163,6 +163,7 @@ class ParameterSet:
         self.defs: dict[str, ParamDef] = {}
 
     def declare(self, defs: Iterable[ParamDef]) -> None:
+        """Declare ``defs`` on the node and check each value's type now, with a clear message."""
         for d in defs:
             is_float = isinstance(d.default, float)
             desc = ParameterDescriptor(
@@ -185,7 +186,8 @@ class ParameterSet:
         try:
             p = self.node.get_parameter(name)
         except rclpy.exceptions.ParameterUninitializedException:
-            # `-p planes:=[]`: an empty list has no element type, so rclpy leaves the parameter unset
+            # `-p planes:=[]`: an empty list has no element type, so rclpy leaves the parameter
+            # unset
             raise ParameterError(
                 name,
                 "has no value: an empty list [] is not allowed here (give at least one "
@@ -217,20 +219,24 @@ def coerce(d: ParamDef, p: Parameter) -> Any:
 
 
 def refuse(reason: str) -> SetParametersResult:
+    """A failed SetParametersResult whose ``reason`` is what ``ros2 param set`` prints."""
     return SetParametersResult(successful=False, reason=reason)
 
 
 def accept() -> SetParametersResult:
+    """A successful SetParametersResult."""
     return SetParametersResult(successful=True)
 
 
 # -- time and messages ----------------------------------------------------------
 def time_msg(ns: int) -> Time:
+    """A ``builtin_interfaces/Time`` of ``ns`` nanoseconds."""
     sec, nsec = blocks.ns_to_stamp(ns)
     return Time(sec=sec, nanosec=nsec)
 
 
 def time_ns(stamp: Time) -> int:
+    """Integer nanoseconds of a ``builtin_interfaces/Time``."""
     return blocks.stamp_to_ns(stamp.sec, stamp.nanosec)
 
 
@@ -297,7 +303,10 @@ def block_from_msg(msg: PointCloud2) -> blocks.ProbeBlock:
 def diagnostic(
     name: str, hardware_id: str, level: int, message: str, values: dict[str, Any]
 ) -> DiagnosticStatus:
-    """A DiagnosticStatus; floats with 6 significant digits; unknown (non-finite) values are left out, never 'nan'."""
+    """A DiagnosticStatus; floats with 6 significant digits.
+
+    Unknown (non-finite) values are left out, never published as 'nan'.
+    """
     kv = []
     for k, v in values.items():
         if isinstance(v, float):

@@ -51,12 +51,13 @@ FINISH_ACK_TIMEOUT = 5.0
 #: On a stop signal, wait at most this long (s) for reliable subscribers to acknowledge (Fast DDS
 #: acknowledges on its heartbeat, every 3 s by default).
 STOP_ACK_TIMEOUT = 4.0
-#: At time_scale 0, work at most this long (s) per timer callback so services and parameters stay responsive.
+#: At time_scale 0, work at most this long (s) per timer callback so services and parameters stay
+#: responsive.
 FAST_SLICE = 0.02
 
 
 class SimulatorNode(RotorSimNode):
-    """Integrates the rotor model and publishes probe blocks, shaft state, /clock and /diagnostics."""
+    """Integrates the rotor model; publishes probe blocks, shaft state, /clock and /diagnostics."""
 
     NODE_NAME = "simulator"
 
@@ -107,13 +108,14 @@ class SimulatorNode(RotorSimNode):
         self._wait_for = cfg.wait_for_subscribers
         self._create_interfaces()
         self.get_logger().info(
-            f"case {cfg.run.case} {cfg.run.bearing.value}: dt {cfg.run.dt:g} s, {cfg.sample_rate:g} Hz, "
-            f"{cfg.block_samples} samples/block, time_scale {self._time_scale:g}, speed {cfg.run.params.speed:g} Hz"
+            f"case {cfg.run.case} {cfg.run.bearing.value}: dt {cfg.run.dt:g} s, "
+            f"{cfg.sample_rate:g} Hz, {cfg.block_samples} samples/block, time_scale "
+            f"{self._time_scale:g}, speed {cfg.run.params.speed:g} Hz"
         )
 
     @staticmethod
     def _parameter_defs(physical: dict[str, float]) -> list[rc.ParamDef]:
-        """Every parameter, described by the core's spec tables (unit, meaning, range, runtime or not)."""
+        """Every parameter, described by the core's spec tables: unit, meaning, range, runtime."""
         defs = rc.defs_from_specs(SIMULATOR_SETTINGS, SETTING_DEFAULTS, RUNTIME_NODE_SETTINGS)
         defs.append(rc.ParamDef("publish_clock", True, "publish /clock with the simulated time"))
         defs += rc.defs_from_specs(PARAMETERS, physical, RUNTIME_PHYSICAL)
@@ -159,7 +161,7 @@ class SimulatorNode(RotorSimNode):
 
     # -- parameter handling --------------------------------------------------------------
     def _validate_change(self, params: list) -> "rc.SetParametersResult":
-        """Check a runtime change as a whole, against the same tables as at start-up; never half-apply."""
+        """Check a runtime change as a whole, against the start-up tables; never half-apply it."""
         try:
             changes = {}
             for p in params:
@@ -248,8 +250,9 @@ class SimulatorNode(RotorSimNode):
             if now - self._last_warn > 5.0:
                 self._last_warn = now
                 self.get_logger().warning(
-                    f"cannot keep up with time_scale {self._time_scale:g}: achieved real-time factor "
-                    f"{self.achieved_rtf():.3g}, {lag * self.block_ns * 1e-9:.3g} s of simulated time behind"
+                    f"cannot keep up with time_scale {self._time_scale:g}: achieved real-time "
+                    f"factor {self.achieved_rtf():.3g}, {lag * self.block_ns * 1e-9:.3g} s of "
+                    "simulated time behind"
                 )
             if lag > 10 * LAG_BLOCKS:
                 self._anchor()  # carry no ever-growing debt: run as fast as we can from here
@@ -257,6 +260,7 @@ class SimulatorNode(RotorSimNode):
             self._lagging = False
 
     def achieved_rtf(self) -> float:
+        """Simulated over wall time in the last ~2 s of wall time; NaN before two blocks."""
         w = self._rtf_window
         if len(w) < 2 or w[-1][0] <= w[0][0]:
             return float("nan")
@@ -307,12 +311,13 @@ class SimulatorNode(RotorSimNode):
             # lose the tail of the run.  Wait, bounded, until reliable subscribers have it all.
             self._wait_acknowledged(FINISH_ACK_TIMEOUT)
             self.get_logger().info(
-                f"duration {self.duration:g} s reached; {self.stream.blocks_emitted} blocks published"
+                f"duration {self.duration:g} s reached; {self.stream.blocks_emitted} blocks "
+                "published"
             )
             self.done.set_result(0)
 
     def _wait_acknowledged(self, timeout: float) -> None:
-        """Wait (bounded; a second stop signal skips it) until reliable subscribers have every block."""
+        """Wait until reliable subscribers have every block (bounded; a second stop skips it)."""
         end = time.monotonic() + timeout
         for pub in (*self.pub_planes.values(), self.pub_shaft):
             while pub.get_subscription_count() and not pub.wait_for_all_acked(
@@ -325,6 +330,7 @@ class SimulatorNode(RotorSimNode):
                     return
 
     def close(self) -> None:
+        """After a stop signal: let subscribers take the tail (bounded), log where it stopped."""
         if not self.done.done():  # stopped by a signal: let subscribers (a recorder) take the tail
             self._wait_acknowledged(STOP_ACK_TIMEOUT)
             self.get_logger().info(
@@ -390,6 +396,7 @@ class SimulatorNode(RotorSimNode):
 
 
 def main(args=None, stop=None) -> None:
+    """Run a :class:`SimulatorNode` until its duration or a stop signal; exit with its code."""
     run_node(SimulatorNode, args, stop)
 
 
