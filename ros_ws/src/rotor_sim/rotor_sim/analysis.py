@@ -161,6 +161,15 @@ class Features:
         return asdict(self)
 
 
+class Level(enum.IntEnum):
+    """Severity, with the values of ``diagnostic_msgs/DiagnosticStatus`` (OK 0 ... STALE 3)."""
+
+    OK = 0
+    WARN = 1
+    ERROR = 2
+    STALE = 3
+
+
 @dataclass
 class WindowReport:
     """Features, spectrum and (hysteresis-filtered) state of one window."""
@@ -169,15 +178,15 @@ class WindowReport:
     spectrum: FullSpectrum
     candidate: WhirlState
     state: WhirlState
-    level: int  # 0 OK, 1 WARN, 2 ERROR
+    level: Level
     message: str
 
 
 @dataclass
 class StreamEvent:
-    """Something wrong with the input stream (level 1 WARN, 2 ERROR)."""
+    """Something wrong with the input stream (WARN or ERROR)."""
 
-    level: int
+    level: Level
     reason: str
     time: float
 
@@ -320,11 +329,11 @@ def classify(f: Features, cfg: AnalysisConfig) -> WhirlState:
 
 
 STATE_LEVEL = {
-    WhirlState.NONE: 0,
-    WhirlState.OIL_WHIRL: 1,
-    WhirlState.RESONANCE: 1,
-    WhirlState.SUBSYNCHRONOUS: 1,
-    WhirlState.OIL_WHIP: 2,
+    WhirlState.NONE: Level.OK,
+    WhirlState.OIL_WHIRL: Level.WARN,
+    WhirlState.RESONANCE: Level.WARN,
+    WhirlState.SUBSYNCHRONOUS: Level.WARN,
+    WhirlState.OIL_WHIP: Level.ERROR,
 }
 
 
@@ -443,13 +452,15 @@ class PlaneAnalyzer:
         n = len(block)
         t_abs = block.stamp_ns * 1e-9
         if n == 0:
-            yield StreamEvent(1, f"{self.name}: empty block at t = {t_abs:.6g} s ignored", t_abs)
+            yield StreamEvent(
+                Level.WARN, f"{self.name}: empty block at t = {t_abs:.6g} s ignored", t_abs
+            )
             return
         arrays = (block.t, block.x, block.y, block.phase)
         if not all(np.all(np.isfinite(a)) for a in arrays):
             self._clear()
             yield StreamEvent(
-                2,
+                Level.ERROR,
                 f"{self.name}: non-finite samples in the block at t = {t_abs:.6g} s; "
                 "block dropped, window restarted",
                 t_abs,
@@ -463,7 +474,7 @@ class PlaneAnalyzer:
             if dt <= 0 or np.any(np.abs(dts - dt) > 1e-6 * dt + 1e-12):
                 self._clear()
                 yield StreamEvent(
-                    2,
+                    Level.ERROR,
                     f"{self.name}: irregular sample times in the block at t = {t_abs:.6g} s; "
                     "block dropped, window restarted",
                     t_abs,
@@ -474,7 +485,7 @@ class PlaneAnalyzer:
                 self.sample_rate = rate
             elif abs(rate - self.sample_rate) > 1e-6 * self.sample_rate:
                 yield StreamEvent(
-                    1,
+                    Level.WARN,
                     f"{self.name}: sample rate changed from {self.sample_rate:.6g} to "
                     f"{rate:.6g} Hz at t = {t_abs:.6g} s; window restarted",
                     t_abs,
@@ -483,7 +494,7 @@ class PlaneAnalyzer:
                 self._clear()
         if self.sample_rate is None:
             yield StreamEvent(
-                1,
+                Level.WARN,
                 f"{self.name}: single-sample block before the sample rate is known; ignored",
                 t_abs,
             )
@@ -496,7 +507,7 @@ class PlaneAnalyzer:
             self.sample_rate = None
             self._clear()
             yield StreamEvent(
-                2,
+                Level.ERROR,
                 f"{self.name}: block at t = {t_abs:.6g} s claims {rate:.6g} Hz; a "
                 f"{self.cfg.window:g} s window would hold {self.cfg.window * rate:.3g} samples "
                 f"(limits: {MAX_SAMPLE_RATE:g} Hz, {MAX_WINDOW_SAMPLES} samples); block dropped",
@@ -509,12 +520,12 @@ class PlaneAnalyzer:
         keep = c.keep
         if c.verdict is Verdict.DUPLICATE:
             yield StreamEvent(
-                1, f"{self.name}: duplicate block at t = {t_abs:.6g} s dropped", t_abs
+                Level.WARN, f"{self.name}: duplicate block at t = {t_abs:.6g} s dropped", t_abs
             )
             return
         if c.verdict is Verdict.GAP:
             yield StreamEvent(
-                1,
+                Level.WARN,
                 f"{self.name}: gap of {c.missing:.6g} s ({c.missing * self.sample_rate:.0f} "
                 f"samples) before t = {t_abs:.6g} s (dropped messages?); window restarted",
                 t_abs,
@@ -522,7 +533,7 @@ class PlaneAnalyzer:
             self._clear()
         elif c.verdict is Verdict.RESTART:
             yield StreamEvent(
-                1,
+                Level.WARN,
                 f"{self.name}: the source restarted (time went back to t = {t_abs:.6g} s); "
                 "window restarted",
                 t_abs,
@@ -530,7 +541,7 @@ class PlaneAnalyzer:
             self._clear()
         elif c.verdict is Verdict.OVERLAP:
             yield StreamEvent(
-                1,
+                Level.WARN,
                 f"{self.name}: block at t = {t_abs:.6g} s overlaps the previous one; "
                 "repeated samples dropped",
                 t_abs,
@@ -569,13 +580,13 @@ class PlaneAnalyzer:
         pk = max(feats.pk_pk_x, feats.pk_pk_y)
         if self.cfg.error_pk_pk and pk >= self.cfg.error_pk_pk:
             level, msg = (
-                2,
+                Level.ERROR,
                 f"{msg}; peak-to-peak {pk * 1e6:.3g} um >= error limit "
                 f"{self.cfg.error_pk_pk * 1e6:.3g} um",
             )
         elif self.cfg.warn_pk_pk and pk >= self.cfg.warn_pk_pk:
             level, msg = (
-                max(level, 1),
+                max(level, Level.WARN),
                 f"{msg}; peak-to-peak {pk * 1e6:.3g} um >= warning limit "
                 f"{self.cfg.warn_pk_pk * 1e6:.3g} um",
             )

@@ -26,7 +26,7 @@ EXIT_USAGE = 2
 EXIT_SIMULATION = 3
 
 
-class UsageError(Exception):
+class UsageError(RotorSimError):
     """A command-line mistake; printed as one line, exit code 2."""
 
 

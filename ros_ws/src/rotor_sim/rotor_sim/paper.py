@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import logging
-import math
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -25,6 +24,7 @@ import numpy as np
 import yaml
 
 from .cases import load_table, resolve_run, table_path
+from .report import clean_json
 from .simulation import Samples, run, steps_per_sample
 from .spectrum import hann, interpolate_peak
 
@@ -367,19 +367,9 @@ def reproduce(
         "runs": results,
         "total_steps": sum(r["steps"] for r in results.values()),
     }
-    (out / "results.json").write_text(json.dumps(_finite(summary), indent=1, allow_nan=False))
+    (out / "results.json").write_text(json.dumps(clean_json(summary), indent=1, allow_nan=False))
     (out / "report.md").write_text(render_report(rows, summary))
     return summary
-
-
-def _finite(v):
-    if isinstance(v, float):
-        return v if math.isfinite(v) else None
-    if isinstance(v, dict):
-        return {k: _finite(x) for k, x in v.items()}
-    if isinstance(v, list):
-        return [_finite(x) for x in v]
-    return v
 
 
 def _peaks_text(res: dict, name: str = "xc", n: int = 3, which: str = "peaks") -> str:

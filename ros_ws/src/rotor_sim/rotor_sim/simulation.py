@@ -304,6 +304,29 @@ class RotorSimulation:
             out_t[:written], out[:written], out_theta[:written], out_omega[:written], self.error
         )
 
+    def warm_up(self) -> None:
+        """Load (or compile) the numba kernel now, on a scratch copy of the state.
+
+        The first call of a cached numba function costs a few tenths of a second; a real-time
+        caller does this before its clock starts, so the first block is not late.
+        """
+        out = np.empty((2, model.STATE_SIZE))
+        model.rk4_integrate(
+            self.state.copy(),
+            self._packed,
+            0.0,
+            self.step_index,
+            1,
+            self.dt,
+            self._t_ref,
+            self._theta_ref,
+            self._omega_ref,
+            self._alpha,
+            1,
+            out,
+            np.empty(2),
+        )
+
     def initial_sample(self) -> Samples:
         """The current state as a one-sample :class:`Samples` (e.g. t = 0 of a run)."""
         return Samples(

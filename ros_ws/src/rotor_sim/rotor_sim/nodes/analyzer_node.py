@@ -19,10 +19,10 @@ from std_msgs.msg import Float64, String
 
 from . import ros_common as rc
 from .base import RotorSimNode, StartupError, run_node
-from ..analysis import AnalysisConfig, PlaneAnalyzer, StreamEvent, WindowReport
+from ..analysis import Level, PlaneAnalyzer, StreamEvent, WindowReport
+from ..analyzer_config import ANALYZER_DEFAULTS, ANALYZER_SETTINGS, AnalyzerConfig
 from ..blocks import BlockFormatError, FRAMES
 from ..msgdecode import MessageDecoder
-from ..cases import resolve_run
 from ..errors import ParameterError
 
 SPECTRUM_FIELDS = ("frequency", "forward", "backward", "x_power", "y_power")
@@ -51,7 +51,6 @@ SCALARS = (
     "sub_ratio",
 )
 EVENT_HOLD = 2.0  # s of wall time a stream fault stays visible in /diagnostics
-_LEVELS = {0: DiagnosticStatus.OK, 1: DiagnosticStatus.WARN, 2: DiagnosticStatus.ERROR}
 
 
 class AnalyzerNode(RotorSimNode):
@@ -61,7 +60,6 @@ class AnalyzerNode(RotorSimNode):
 
     def __init__(self) -> None:
         super().__init__()
-        d = AnalysisConfig()
         self.params = rc.ParameterSet(self)
         self.params.declare(
             [
@@ -69,131 +67,29 @@ class AnalyzerNode(RotorSimNode):
                     "planes",
                     ["disc", "journal"],
                     "probe planes to analyse (topics probes/<plane>)",
-                ),
-                rc.ParamDef("window", d.window, "window length, s", constraints="> 0"),
-                rc.ParamDef(
-                    "update_rate",
-                    d.update_rate,
-                    "reports per second of signal, Hz",
-                    constraints="> 0",
-                ),
-                rc.ParamDef(
-                    "case",
-                    0,
-                    "Table 1 case of the rig (for natural frequency and clearance); 0 = unknown",
-                ),
-                rc.ParamDef(
-                    "natural_frequency", 0.0, "rotor natural frequency, Hz; 0 = from case"
-                ),
-                rc.ParamDef(
-                    "clearance", 0.0, "radial clearance, m; 0 = from case (eccentricity needs it)"
-                ),
-                rc.ParamDef("speed", 0.0, "running speed, Hz; 0 = from the keyphasor phase"),
-                rc.ParamDef(
-                    "whirl_band_low", d.whirl_band[0], "lowest oil-whirl frequency ratio, X"
-                ),
-                rc.ParamDef(
-                    "whirl_band_high", d.whirl_band[1], "highest oil-whirl frequency ratio, X"
-                ),
-                rc.ParamDef(
-                    "dominance",
-                    d.dominance,
-                    "sub-synchronous / 1X amplitude ratio that counts as dominating",
-                ),
-                rc.ParamDef(
-                    "subsync_ratio",
-                    d.subsync_ratio,
-                    "sub-synchronous / 1X ratio reported as 'subsynchronous'",
-                ),
-                rc.ParamDef("min_amplitude", d.min_amplitude, "noise floor, m"),
-                rc.ParamDef(
-                    "natural_tolerance",
-                    d.natural_tolerance,
-                    "relative distance that counts as at the natural frequency",
-                ),
-                rc.ParamDef(
-                    "hysteresis", d.hysteresis, "consecutive windows a new state must persist"
-                ),
-                rc.ParamDef("warn_pk_pk", d.warn_pk_pk, "peak-to-peak warning limit, m; 0 = off"),
-                rc.ParamDef("error_pk_pk", d.error_pk_pk, "peak-to-peak error limit, m; 0 = off"),
-                rc.ParamDef(
-                    "probe.x_angle",
-                    d.x_angle,
-                    "X probe angle from vertical towards +x, deg (as the simulator's)",
-                ),
-                rc.ParamDef(
-                    "probe.y_angle",
-                    d.y_angle,
-                    "Y probe angle from vertical towards +x, deg (as the simulator's)",
-                ),
-                rc.ParamDef(
-                    "stale_timeout",
-                    2.0,
-                    "wall seconds without a block before a plane is STALE",
-                    constraints="> 0",
-                ),
+                )
+            ]
+            + rc.defs_from_specs(ANALYZER_SETTINGS, ANALYZER_DEFAULTS)
+            + [
                 rc.ParamDef(
                     "best_effort",
                     False,
                     "subscribe best effort (to match a best-effort publisher)",
-                ),
-                rc.ParamDef(
-                    "spectrum_rate",
-                    1.0,
-                    "spectra published per second of signal, Hz; 0 = none",
-                    constraints="0 to update_rate",
-                ),
+                )
             ]
         )
         self.check_overrides()  # before any side effect (files, publishers)
         v = self.params.value
         try:
-            fn, clearance = v("natural_frequency") or None, v("clearance") or None
-            if v("case"):
-                case = resolve_run(v("case"), "uncavitated", {}).params
-                fn = fn or case.natural_frequency
-                clearance = clearance or case.clearance
-            cfg = AnalysisConfig(
-                window=v("window"),
-                update_rate=v("update_rate"),
-                whirl_band=(v("whirl_band_low"), v("whirl_band_high")),
-                dominance=v("dominance"),
-                subsync_ratio=v("subsync_ratio"),
-                min_amplitude=v("min_amplitude"),
-                natural_tolerance=v("natural_tolerance"),
-                hysteresis=v("hysteresis"),
-                natural_frequency=fn,
-                clearance=clearance,
-                speed=v("speed") or None,
-                x_angle=v("probe.x_angle"),
-                y_angle=v("probe.y_angle"),
-                warn_pk_pk=v("warn_pk_pk"),
-                error_pk_pk=v("error_pk_pk"),
+            conf = AnalyzerConfig.from_flat(
+                {n: v(n) for n in ANALYZER_SETTINGS}, list(v("planes"))
             )
-            cfg.validate()
-            planes = list(v("planes"))
-            if (
-                not planes
-                or any(not p or "/" in p for p in planes)
-                or len(set(planes)) != len(planes)
-            ):
-                raise ParameterError(
-                    "planes", f"expected distinct plane names such as disc, journal; got {planes}"
-                )
-            rate = v("spectrum_rate")
-            if not (math.isfinite(rate) and 0 <= rate <= cfg.update_rate):
-                raise ParameterError(
-                    "spectrum_rate", f"{rate:g} Hz is out of range: must be in [0, update_rate]"
-                )
-            self.spectrum_period = 1.0 / rate if rate else 0.0
-            self.stale_timeout = v("stale_timeout")
-            if not self.stale_timeout > 0:
-                raise ParameterError(
-                    "stale_timeout", f"{self.stale_timeout:g} s is out of range: must be > 0"
-                )
         except ParameterError as exc:
             raise StartupError(str(exc)) from None
-        self.cfg = cfg
+        self.cfg = cfg = conf.analysis
+        self.stale_timeout = conf.stale_timeout
+        self.spectrum_period = conf.spectrum_period
+        planes = conf.planes
         qos = QoSProfile(
             history=HistoryPolicy.KEEP_LAST,
             depth=rc.PROBE_QOS.depth,
@@ -236,13 +132,16 @@ class AnalyzerNode(RotorSimNode):
             block = self.decoder.probe_block(data)
         except BlockFormatError as exc:
             self._event(
-                plane, StreamEvent(2, f"{plane}: malformed block ({exc}); dropped", float("nan"))
+                plane,
+                StreamEvent(
+                    Level.ERROR, f"{plane}: malformed block ({exc}); dropped", float("nan")
+                ),
             )
             return
         usable = True
         for item in st.analyzer.push(block):
             if isinstance(item, StreamEvent):
-                usable &= item.level < 2
+                usable &= item.level < Level.ERROR
                 self._event(plane, item)
             else:
                 self._report(plane, item)
@@ -254,7 +153,7 @@ class AnalyzerNode(RotorSimNode):
         st.event, st.event_until = ev, time.monotonic() + EVENT_HOLD
         # one call site per severity: rclpy refuses a call site whose severity changes between
         # calls
-        if ev.level >= 2:
+        if ev.level >= Level.ERROR:
             self.get_logger().error(ev.reason, throttle_duration_sec=1.0)
         else:
             self.get_logger().warning(ev.reason, throttle_duration_sec=1.0)
@@ -332,10 +231,12 @@ class AnalyzerNode(RotorSimNode):
             if fault_active:  # both: the plane is stale *and* what did arrive was faulty
                 message += f"; stream fault: {st.event.reason}"
         elif st.event is not None and now < st.event_until:
-            level = _LEVELS[max(st.event.level, st.report.level if st.report else 0)]
+            level = _diagnostic_level(
+                max(st.event.level, st.report.level if st.report else Level.OK)
+            )
             message = st.event.reason
         elif st.report is not None:
-            level, message = _LEVELS[st.report.level], st.report.message
+            level, message = _diagnostic_level(st.report.level), st.report.message
         else:
             level, message = DiagnosticStatus.OK, "waiting for a full window"
         if st.event is not None:
@@ -352,6 +253,11 @@ class AnalyzerNode(RotorSimNode):
             )
         ]
         self.pub_diag.publish(arr)
+
+
+def _diagnostic_level(level: Level) -> bytes:
+    """A core :class:`Level` as the ``DiagnosticStatus.level`` byte (the same numbers)."""
+    return bytes([int(level)])
 
 
 @dataclasses.dataclass

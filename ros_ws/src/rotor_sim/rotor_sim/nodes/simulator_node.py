@@ -103,6 +103,7 @@ class SimulatorNode(RotorSimNode):
             cfg.block_samples,
             cfg.probe,
         )
+        self.stream.sim.warm_up()  # before the clock starts: the first block must not be late
         self._time_scale = cfg.time_scale
         self._ramp_rate = cfg.speed_ramp_rate
         self._wait_for = cfg.wait_for_subscribers
