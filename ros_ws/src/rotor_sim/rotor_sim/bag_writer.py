@@ -24,6 +24,7 @@ import io
 import logging
 import os
 from dataclasses import dataclass, field
+from datetime import datetime
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -77,6 +78,11 @@ def dump_qos(profiles: Sequence[dict]) -> str:
 def _qos_sequence(profiles: Sequence[dict]) -> list[dict]:
     # metadata.yaml v9 form: a YAML sequence of maps.  Fresh copies, so PyYAML writes no anchors.
     return [copy.deepcopy(dict(p)) for p in profiles]
+
+
+def default_bag_name() -> str:
+    """``rotor_sim_<date>_<time>``: the bag directory when the user names none (local time)."""
+    return f"rotor_sim_{datetime.now():%Y%m%d_%H%M%S}"
 
 
 def _type_hash(type_name: str) -> str:

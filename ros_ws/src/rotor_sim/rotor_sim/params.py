@@ -148,7 +148,8 @@ def check_value(
     if not math.isfinite(number):
         raise ParameterError(label, f"must be finite ({ps.allowed}), got {value!r}")
     if not ps.check(number):
-        raise ParameterError(label, f"{number:g} {ps.unit} is out of range: must be {ps.allowed}")
+        unit = "" if ps.unit == "1" else f" {ps.unit}"  # a pure number needs no unit
+        raise ParameterError(label, f"{number:g}{unit} is out of range: must be {ps.allowed}")
     return number
 
 

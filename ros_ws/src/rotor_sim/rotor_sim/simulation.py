@@ -143,8 +143,11 @@ class RotorSimulation:
         """Simulated time of the current state, s."""
         return self.step_index * self.dt
 
-    def theta_at(self, t: float) -> float:
-        """Shaft angle at time ``t`` under the current speed law, rad."""
+    def theta_at(self, t):
+        """Shaft angle at time(s) ``t`` (s; a float or an array) under the current speed law, rad.
+
+        The one place the shaft-angle law lives in Python (the numba kernel has its own copy).
+        """
         tau = t - self._t_ref
         return self._theta_ref + tau * (self._omega_ref + 0.5 * self._alpha * tau)
 
@@ -272,11 +275,8 @@ class RotorSimulation:
                 out_t[written:],
             )
             ts = out_t[written : written + w]
-            tau = ts - self._t_ref
-            out_theta[written : written + w] = self._theta_ref + tau * (
-                self._omega_ref + 0.5 * self._alpha * tau
-            )
-            out_omega[written : written + w] = self._omega_ref + self._alpha * tau
+            out_theta[written : written + w] = self.theta_at(ts)
+            out_omega[written : written + w] = self.omega_at(ts)
             written += w
             self.step_index += steps
             done += steps

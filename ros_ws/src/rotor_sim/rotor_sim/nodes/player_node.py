@@ -13,7 +13,9 @@ from rosgraph_msgs.msg import Clock
 
 from . import ros_common as rc
 from .base import RotorSimNode, StartupError, run_node
-from ..bag import BagError, BagReader, topics_of
+from ..bag import BagError, BagReader
+from ..errors import ParameterError
+from ..player_config import PLAYER_DEFAULTS, PLAYER_SETTINGS, PlayerConfig
 
 
 class PlayerNode(RotorSimNode):
@@ -25,59 +27,26 @@ class PlayerNode(RotorSimNode):
         super().__init__()
         self.params = rc.ParameterSet(self)
         self.params.declare(
-            [
-                rc.ParamDef("bag", "", "bag directory or .mcap file to play"),
-                rc.ParamDef("rate", 1.0, "playback speed factor", constraints="> 0"),
+            [rc.ParamDef("bag", "", "bag directory or .mcap file to play")]
+            + rc.defs_from_specs(PLAYER_SETTINGS, PLAYER_DEFAULTS)
+            + [
                 rc.ParamDef("loop", False, "start again at the end"),
-                rc.ParamDef(
-                    "start_offset",
-                    0.0,
-                    "skip this many seconds of the recording, s",
-                    constraints=">= 0",
-                ),
                 rc.ParamDef("topics", [""], "topics to play; empty = all"),
                 rc.ParamDef(
                     "clock",
                     False,
-                    "publish /clock from the bag's log times (the recorded /clock is then not "
-                    "replayed)",
-                ),
-                rc.ParamDef(
-                    "clock_rate",
-                    100.0,
-                    "/clock publications per second of wall time, Hz",
-                    constraints="> 0",
-                ),
-                rc.ParamDef(
-                    "delay",
-                    1.0,
-                    "wait this long before playing so subscribers can match, s",
-                    constraints=">= 0",
+                    "publish /clock from the bag's log times (instead of the recorded /clock)",
                 ),
             ]
         )
         self.check_overrides()  # before any side effect (files, publishers)
-        v = self.params.value
-        self.path = v("bag")
-        self.rate = v("rate")
-        self.offset_ns = int(v("start_offset") * 1e9)
-        if not self.path:
-            raise StartupError("bag: required (-p bag:=PATH)")
-        if not self.rate > 0 or v("start_offset") < 0 or v("delay") < 0 or not v("clock_rate") > 0:
-            raise StartupError("rate and clock_rate must be > 0, start_offset and delay >= 0")
         try:
-            topics = topics_of(self.path)
-        except BagError as exc:
+            conf = PlayerConfig.from_flat({n: self.params.value(n) for n in self.params.defs})
+        except (ParameterError, BagError) as exc:
             raise StartupError(str(exc)) from None
-        wanted = [t for t in v("topics") if t]
-        self.clock = v("clock")
-        if wanted:
-            missing = [t for t in wanted if t not in topics]
-            if missing:
-                raise StartupError(f"topics: {missing} not in the bag; it has {sorted(topics)}")
-            topics = {k: topics[k] for k in wanted}
-        if self.clock:
-            topics.pop("/clock", None)
+        self.path, self.rate, self.clock, self.loop = conf.bag, conf.rate, conf.clock, conf.loop
+        self.offset_ns = int(conf.start_offset * 1e9)
+        topics = conf.topics
         self.pubs = {}
         for name, info in topics.items():
             try:
@@ -88,13 +57,12 @@ class PlayerNode(RotorSimNode):
         self.pub_clock = (
             self.create_publisher(Clock, "/clock", rc.CLOCK_QOS) if self.clock else None
         )
-        self.loop = v("loop")
         self.played = 0
-        self._start_at = time.monotonic() + v("delay")
+        self._start_at = time.monotonic() + conf.delay
         self._restart()
         self.create_timer(0.002, self._tick)
         if self.pub_clock is not None:
-            self.create_timer(1.0 / v("clock_rate"), self._publish_clock)
+            self.create_timer(1.0 / conf.clock_rate, self._publish_clock)
         self.get_logger().info(
             f"playing {self.path}: {len(self.pubs)} topics at rate {self.rate:g}"
         )

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import fnmatch
 import time
-from datetime import datetime
 from pathlib import Path
 
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -18,6 +17,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from . import ros_common as rc
 from .base import RotorSimNode, StartupError, run_node
 from ..bag import COMPRESSION, BagError, BagWriter, TopicInfo
+from ..bag_writer import default_bag_name
 
 DEFAULT_TOPICS = ["probes/*", "shaft", "analysis/*", "/clock", "/diagnostics"]
 #: Left out by default: the analyzer's spectra (~4 MB/s) are recomputable from the probe streams.
@@ -71,7 +71,7 @@ class RecorderNode(RotorSimNode):
         )
         self.check_overrides()  # before any side effect (files, publishers)
         v = self.params.value
-        out = v("output") or f"rotor_sim_{datetime.now().strftime('%Y%m%d_%H%M%S')}"
+        out = v("output") or default_bag_name()
         if v("compression") not in COMPRESSION:
             raise StartupError(
                 f"compression: unknown {v('compression')!r}; allowed: {', '.join(COMPRESSION)}"

@@ -24,9 +24,9 @@ import signal
 import subprocess
 import sys
 import time
-from datetime import datetime
 from pathlib import Path
 
+from ..bag_writer import default_bag_name
 from .stop import StopRequest
 
 #: Longest wait (s) for the simulator, then for analyzer and recorder, after their stop signal.
@@ -119,7 +119,7 @@ def main(argv: list[str] | None = None, stop: StopRequest | None = None) -> int:
         return str(here / name) if (here / name).exists() else name
 
     extra = [x for x in a.sim_args if x != "--"]
-    out = Path(a.out or f"rotor_sim_{datetime.now().strftime('%Y%m%d_%H%M%S')}")
+    out = Path(a.out or default_bag_name())
     if not a.no_record and out.exists() and (not out.is_dir() or any(out.iterdir())):
         print(
             f"rig: output {out} exists and is not an empty directory; choose another (nothing "
