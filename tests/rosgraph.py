@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import os
 import shutil
 import signal
@@ -11,6 +12,14 @@ from typing import Callable
 
 import rclpy
 from rclpy.node import Node
+
+
+_NS_COUNTER = itertools.count()
+
+
+def unique_ns(prefix: str) -> str:
+    """A namespace no other test (or earlier run on this host) uses: ``/<prefix><n>_<ms>``."""
+    return f"/{prefix}{next(_NS_COUNTER)}_{int(time.time() * 1000) % 100000}"
 
 
 def ros_env() -> dict:

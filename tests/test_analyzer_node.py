@@ -1,18 +1,16 @@
 """simulator -> analyzer -> a test subscriber reading /diagnostics, through the real graph."""
 
-import time
-
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64, String
 
-from rosgraph import NodeProcess, spin_until
+from rosgraph import NodeProcess, spin_until, unique_ns
 
 
 def test_live_analyzer_reports_oil_whirl_then_stale(ros_node):
-    ns = f"/antest{int(time.time() * 1000) % 100000}"
+    ns = unique_ns("antest")
     diags, spectra, ratio, state = [], [], [], []
     subs = [
         ros_node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 100),

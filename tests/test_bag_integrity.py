@@ -10,8 +10,6 @@ from __future__ import annotations
 import json
 import shutil
 import struct
-import subprocess
-import sys
 
 import lz4.frame
 import numpy as np
@@ -19,6 +17,7 @@ import pytest
 import zstandard
 
 import mcap_bytes as mb
+from conftest import run_cli
 from rotor_sim import bag
 from test_bag import write_bag
 
@@ -36,12 +35,6 @@ def chunk_fields(c) -> dict:
 def one_file(d):
     (f,) = sorted(d.glob("*.mcap"))
     return f
-
-
-def run_cli(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "rotor_sim", *args], capture_output=True, text=True, timeout=300
-    )
 
 
 def messages_before(path, cut: int) -> int:

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 from rclpy.serialization import serialize_message
@@ -30,7 +28,7 @@ def block(k: int):
     return rc.block_msg(b, "rotor_sim/disc_probes")
 
 
-def test_a_malformed_block_is_listed_and_the_rest_is_read(tmp_path):
+def test_a_malformed_block_is_listed_and_the_rest_is_read(tmp_path, cli):
     d = tmp_path / "b"
     with bag.BagWriter(d) as w:
         w.add_topic(
@@ -46,15 +44,9 @@ def test_a_malformed_block_is_listed_and_the_rest_is_read(tmp_path):
     assert len(s["malformed_blocks"]) == 1 and "point_step 0" in s["malformed_blocks"][0]
     # the bag itself is intact; the stream has the one block's gap, and every other block
     assert info["integrity"]["ok"] and s["samples"] == 59 * N and len(s["gaps"]) == 1
-    r = subprocess.run(
-        [sys.executable, "-m", "rotor_sim", "bag", "info", str(d)], capture_output=True, text=True
-    )
+    r = cli("bag", "info", str(d))
     assert r.returncode == 0 and "Traceback" not in r.stderr
-    r = subprocess.run(
-        [sys.executable, "-m", "rotor_sim", "analyze", str(d), "--summary"],
-        capture_output=True,
-        text=True,
-    )
+    r = cli("analyze", str(d), "--summary")
     assert r.returncode == 0, r.stderr
     assert "point_step 0" in r.stderr  # said once, as a warning
     rep = json.loads(r.stdout)

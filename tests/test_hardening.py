@@ -20,7 +20,7 @@ from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import PointCloud2, PointField
 
 from mcap_bytes import verify_bag
-from rosgraph import NodeProcess, call, spin_until
+from rosgraph import NodeProcess, call, spin_until, unique_ns
 from rotor_sim.blocks import ProbeBlock
 from rotor_sim.nodes import ros_common as rc
 
@@ -86,7 +86,7 @@ def statuses(diags, ns, plane="disc"):
 
 
 def test_analyzer_survives_every_bad_block_and_reports_each(ros_node):
-    ns = f"/fuzz{int(time.time() * 1000) % 100000}"
+    ns = unique_ns("fuzz")
     diags = []
     sub = ros_node.create_subscription(DiagnosticArray, "/diagnostics", diags.append, 1000)
     pub = ros_node.create_publisher(PointCloud2, f"{ns}/probes/disc", rc.PROBE_QOS)
@@ -275,7 +275,7 @@ def double(name, value):
     ],
 )
 def test_absurd_runtime_values_are_refused(ros_node, name, value):
-    ns = f"/absurd{int(time.time() * 1000) % 100000}"
+    ns = unique_ns("absurd")
     with NodeProcess("simulator", "-p", "time_scale:=1.0", "-r", f"__ns:={ns}") as sim:
         client = ros_node.create_client(SetParameters, f"{ns}/simulator/set_parameters")
         try:
@@ -346,7 +346,7 @@ def test_rig_ends_with_the_failing_childs_code(tmp_path):
 
 
 def test_recorder_with_sim_time_does_not_deadlock_with_a_waiting_simulator(tmp_path):
-    ns = f"/simtime{int(time.time() * 1000) % 100000}"
+    ns = unique_ns("simtime")
     out = tmp_path / "bag"
     rec = NodeProcess(
         "recorder",
@@ -388,7 +388,7 @@ def test_full_disk_stops_the_recorder_with_one_error_and_an_honest_metadata_yaml
 
     import mcap_bytes as mb
 
-    ns = f"/full{int(time.time() * 1000) % 100000}"
+    ns = unique_ns("full")
     out = tmp_path / "bag"
 
     def small_disk():  # writes beyond 400 kB fail as on a full disk (EFBIG; SIGXFSZ is ignored by Python)

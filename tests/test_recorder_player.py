@@ -10,12 +10,12 @@ from rosbags.highlevel import AnyReader
 from std_msgs.msg import String
 
 from mcap_bytes import verify_bag
-from rosgraph import NodeProcess, spin_until
+from rosgraph import NodeProcess, spin_until, unique_ns
 from rotor_sim import bag
 
 
 def test_record_then_replay_into_the_analyzer(ros_node, tmp_path, cli):
-    ns = f"/rectest{int(time.time() * 1000) % 100000}"
+    ns = unique_ns("rectest")
     out = tmp_path / "bag"
     rec = NodeProcess("recorder", "-p", f"output:={out}", "-r", f"__ns:={ns}")
     an = NodeProcess("analyzer", "-p", "case:=2", "-r", f"__ns:={ns}")
@@ -117,7 +117,7 @@ def test_record_then_replay_into_the_analyzer(ros_node, tmp_path, cli):
 
 
 def test_sigkill_leaves_a_readable_bag_and_repair_completes_it(ros_node, tmp_path, cli):
-    ns = f"/killtest{int(time.time() * 1000) % 100000}"
+    ns = unique_ns("killtest")
     out = tmp_path / "bag"
     rec = NodeProcess(
         "recorder",

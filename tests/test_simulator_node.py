@@ -16,12 +16,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, PointCloud2, PointField
 from std_srvs.srv import Trigger
 
-from rosgraph import NodeProcess, call, spin_until
+from rosgraph import NodeProcess, call, spin_until, unique_ns
 from rotor_sim.output import read_samples
 from rotor_sim.probe import probes_to_xy
 from rotor_sim.nodes.ros_common import block_from_msg
-
-NS_COUNTER = iter(range(1000))
 
 
 class Collector:
@@ -93,7 +91,7 @@ def param(name, value):
 
 
 def fresh_ns():
-    return f"/simtest{next(NS_COUNTER)}_{int(time.time() * 1000) % 100000}"
+    return unique_ns("simtest")
 
 
 def test_stream_layout_rate_continuity_and_qos(ros_node):
