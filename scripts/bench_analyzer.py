@@ -3,13 +3,14 @@
 
 The simulator streams case 2 at 10 kHz in real time (both probe planes); the
 analyzer runs a 1 s window at 10 updates per second on both planes.  Target:
-the analyzer uses at most 10 % of one core.
+the analyzer uses at most 3 % of one core (the median of --repeats runs).
 
     python scripts/bench_analyzer.py [--seconds 20]
 """
 
 import argparse
 import signal
+import statistics
 import time
 
 from benchlib import bench_env, cpu_seconds, ros2_run
@@ -18,34 +19,40 @@ from benchlib import bench_env, cpu_seconds, ros2_run
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=20.0)
+    ap.add_argument("--repeats", type=int, default=3)
     a = ap.parse_args()
     bench_env()
-    an = ros2_run(
-        "analyzer",
-        "-p",
-        "case:=2",
-        "-p",
-        "window:=1.0",
-        "-p",
-        "update_rate:=10.0",
-        "-r",
-        "__ns:=/bench",
-    )
-    sim = ros2_run("simulator", "-p", "case:=2", "-p", "time_scale:=1.0", "-r", "__ns:=/bench")
-    time.sleep(6.0)  # start-up and the first full window excluded
-    c0, t0 = cpu_seconds(an.pid), time.monotonic()
-    time.sleep(a.seconds)
-    c1, t1 = cpu_seconds(an.pid), time.monotonic()
-    for p in (sim, an):
-        p.send_signal(signal.SIGINT)
-    for p in (sim, an):
-        p.wait(timeout=30)
-    share = (c1 - c0) / (t1 - t0)
+    shares = []
+    for _ in range(a.repeats):
+        an = ros2_run(
+            "analyzer",
+            "-p",
+            "case:=2",
+            "-p",
+            "window:=1.0",
+            "-p",
+            "update_rate:=10.0",
+            "-r",
+            "__ns:=/bench",
+        )
+        sim = ros2_run("simulator", "-p", "case:=2", "-p", "time_scale:=1.0", "-r", "__ns:=/bench")
+        time.sleep(6.0)  # start-up and the first full window excluded
+        c0, t0 = cpu_seconds(an.pid), time.monotonic()
+        time.sleep(a.seconds)
+        c1, t1 = cpu_seconds(an.pid), time.monotonic()
+        for p in (sim, an):
+            p.send_signal(signal.SIGINT)
+        for p in (sim, an):
+            p.wait(timeout=30)
+        shares.append((c1 - c0) / (t1 - t0))
+    share = statistics.median(shares)
     print(
         f"analyzer: 2 planes x 10 kHz, 1 s window, 10 updates/s: CPU {100 * share:.1f} % of one "
-        f"core over {t1 - t0:.0f} s (target <= 10 %) {'ok' if share <= 0.10 else 'FAIL'}"
+        f"core, median of {a.repeats} runs of {a.seconds:g} s "
+        f"({', '.join(f'{100 * x:.1f}' for x in shares)}; target <= 3 %) "
+        f"{'ok' if share <= 0.03 else 'FAIL'}"
     )
-    raise SystemExit(0 if share <= 0.10 else 1)
+    raise SystemExit(0 if share <= 0.03 else 1)
 
 
 if __name__ == "__main__":

@@ -4,7 +4,7 @@
 1. time_scale 0, case 2, 10 kHz, both probe planes, one subscriber (another
    process, reliable KEEP_ALL, taking the serialized messages as a recorder
    does) that must receive every block: simulated seconds per wall second,
-   target >= 50.
+   target >= 200 (median of --repeats runs).
 2. time_scale 1, same stream: CPU of the simulator process, target <= 10 % of
    one core.
 
@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import signal
+import statistics
 import subprocess
 import sys
 import time
@@ -67,38 +68,42 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sim-seconds", type=float, default=60.0)
     ap.add_argument("--cpu-seconds", type=float, default=20.0)
+    ap.add_argument("--repeats", type=int, default=3)
     a = ap.parse_args()
     bench_env()
 
-    # 1. as fast as possible, every block received
+    # 1. as fast as possible, every block received; the median of --repeats runs
     expect = int(round(a.sim_seconds * 20))
-    sub = subprocess.Popen(
-        [sys.executable, "-c", SUBSCRIBER, "/bench", str(expect)],
-        stdout=subprocess.PIPE,
-        text=True,
-    )
-    assert sub.stdout.readline().strip() == "ready"
-    time.sleep(1.0)
-    sim = simulator(
-        "-p",
-        "case:=2",
-        "-p",
-        "time_scale:=0.0",
-        "-p",
-        f"duration:={a.sim_seconds}",
-        "-r",
-        "__ns:=/bench",
-    )
-    # wall time counts from the first block the subscriber receives to the last
-    n_disc, n_journal, gaps, wall = sub.stdout.readline().split()
-    sub.wait()
-    sim.wait(timeout=60)
-    rtf = a.sim_seconds / float(wall)
-    complete = int(n_disc) == expect and int(n_journal) == expect and int(gaps) == 0
+    rtfs, complete = [], True
+    for _ in range(a.repeats):
+        sub = subprocess.Popen(
+            [sys.executable, "-c", SUBSCRIBER, "/bench", str(expect)],
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        assert sub.stdout.readline().strip() == "ready"
+        time.sleep(1.0)
+        sim = simulator(
+            "-p",
+            "case:=2",
+            "-p",
+            "time_scale:=0.0",
+            "-p",
+            f"duration:={a.sim_seconds}",
+            "-r",
+            "__ns:=/bench",
+        )
+        # wall time counts from the first block the subscriber receives to the last
+        n_disc, n_journal, gaps, wall = sub.stdout.readline().split()
+        sub.wait()
+        sim.wait(timeout=60)
+        rtfs.append(a.sim_seconds / float(wall))
+        complete &= int(n_disc) == expect and int(n_journal) == expect and int(gaps) == 0
+    rtf = statistics.median(rtfs)
     print(
-        f"time_scale 0: {a.sim_seconds:g} s simulated in {float(wall):.2f} s wall = {rtf:.1f} x "
-        f"real time (target >= 50); blocks received {n_disc}+{n_journal} of {expect}+{expect}, "
-        f"gaps {gaps} {'ok' if rtf >= 50 and complete else 'FAIL'}"
+        f"time_scale 0: {a.sim_seconds:g} s simulated, median of {a.repeats} runs "
+        f"{rtf:.1f} x real time (runs: {', '.join(f'{r:.0f}' for r in rtfs)}; target >= 200); "
+        f"every block received, no gap: {complete} {'ok' if rtf >= 200 and complete else 'FAIL'}"
     )
 
     # 2. real time: CPU share of the simulator, with the same subscriber attached

@@ -61,3 +61,28 @@ def test_report_has_a_row_and_verdict_per_run(paper_out):
     assert "reaches the wall at t =" in text
     assert "## Convergence" in text and "2RLp0" in text
     assert "weight per bearing" in text and "whole record" in text
+
+
+def test_typed_results_give_the_json_records():
+    import numpy as np
+
+    from rotor_sim.paper import Convergence, SpectralLine, Verdict, spectral_peaks
+    from rotor_sim.spectrum import Peak
+
+    fs = 2000.0
+    t = np.arange(4096) / fs
+    lines = spectral_peaks(
+        1e-6 * np.sin(2 * np.pi * 50.0 * t) + 1e-7 * np.sin(2 * np.pi * 120.0 * t), fs
+    )
+    top = lines[0]
+    assert isinstance(top, SpectralLine) and isinstance(top.peak, Peak)
+    assert top.frequency == pytest.approx(50.0, abs=0.05) and top.relative_power == 1.0
+    assert top.amplitude == pytest.approx(1e-6, rel=0.01)
+    assert list(top.to_json()) == ["frequency", "relative_power", "amplitude"]
+    assert Convergence().to_json() == {} and not Convergence().ran
+    cv = Convergence(dt_half=5e-4, converged=False, reason="journal contact only at half the step")
+    assert cv.to_json() == {"dt_half": 5e-4, "converged": False, "reason": cv.reason}
+    assert (
+        Verdict("differs", "why").text() == "differs (why)"
+        and Verdict("agrees").text() == "agrees"
+    )

@@ -408,3 +408,35 @@ def test_direct_block_serialization_is_what_rclpy_makes(frame, n):
         (f.name, f.offset, f.datatype, f.count) for f in want.fields
     ]
     assert bytes(got.data) == bytes(want.data)
+
+
+def test_direct_shaft_and_clock_serialization_is_what_rclpy_makes():
+    """blocks.serialize_shaft / serialize_clock (what the simulator publishes) decode with rclpy."""
+    from builtin_interfaces.msg import Time
+    from rclpy.serialization import deserialize_message, serialize_message
+    from rosgraph_msgs.msg import Clock
+
+    from rotor_sim.blocks import serialize_clock, serialize_shaft
+
+    for stamp, angle, speed in [
+        (0, 0.0, 0.0),
+        (123_456_789_012, 1.25, 628.3),
+        (2**40, 6.28, -1e3),
+    ]:
+        ours = serialize_shaft(stamp, angle, speed)
+        m = deserialize_message(ours, JointState)
+        assert (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, m.header.frame_id) == (
+            stamp,
+            "",
+        )
+        assert (list(m.name), list(m.position), list(m.velocity), list(m.effort)) == (
+            ["shaft"],
+            [angle],
+            [speed],
+            [],
+        )
+        ref = JointState(name=["shaft"], position=[angle], velocity=[speed])
+        ref.header.stamp = Time(sec=stamp // 10**9, nanosec=stamp % 10**9)
+        assert len(ours) == len(serialize_message(ref))
+        c = deserialize_message(serialize_clock(stamp), Clock)
+        assert c.clock.sec * 10**9 + c.clock.nanosec == stamp

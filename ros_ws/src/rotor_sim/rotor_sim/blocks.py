@@ -160,6 +160,38 @@ def serialize(block: ProbeBlock, frame_id: str) -> bytes:
     )
 
 
+def serialize_clock(ns: int) -> bytes:
+    """A serialized ``rosgraph_msgs/Clock`` at ``ns`` (CDR: encapsulation, int32 s, uint32 ns)."""
+    sec, nsec = ns_to_stamp(ns)
+    return b"\x00\x01\x00\x00" + struct.pack("<iI", sec, nsec)
+
+
+def serialize_shaft(stamp_ns: int, angle: float, speed: float) -> bytes:
+    """The simulator's ``shaft`` message: a serialized ``sensor_msgs/JointState``.
+
+    One joint named ``shaft``, ``position`` = angle (rad), ``velocity`` = speed (rad/s), no
+    effort, empty frame id.  CDR offsets count from the end of the encapsulation header; the
+    float64 sequences start 8-aligned (tested against rclpy's deserializer).
+    """
+    sec, nsec = ns_to_stamp(stamp_ns)
+    # stamp 0..8, frame_id "" (len 1 + NUL) 8..13, pad to 16, names: count 16..20, "shaft" len
+    # 20..24, bytes 24..30, pad to 32, position count 32..36, pad to 40, value 40..48, velocity
+    # count 48..52, pad to 56, value 56..64, effort count 64..68, pad to 72 (Fast-CDR aligns an
+    # empty float64 sequence too, so the message has rclpy's own length)
+    return b"".join(
+        (
+            b"\x00\x01\x00\x00",
+            struct.pack("<iI", sec, nsec),
+            b"\x01\x00\x00\x00\x00\x00\x00\x00",
+            struct.pack("<II", 1, 6),
+            b"shaft\x00\x00\x00",
+            struct.pack("<I4xd", 1, angle),
+            struct.pack("<I4xd", 1, speed),
+            struct.pack("<I4x", 0),
+        )
+    )
+
+
 def unpack(
     data: bytes | bytearray | memoryview,
     fields: list[tuple[str, int, int]],

@@ -203,7 +203,7 @@ def cmd_paper(args: argparse.Namespace) -> int:
         progress=progress,
     )
     print(
-        f"wrote {args.out}/report.md, results.json and figures; {res['wall_time_s']:.1f} s",
+        f"wrote {args.out}/report.md, results.json and figures; {res.wall_time_s:.1f} s",
         file=sys.stderr,
     )
     return 0

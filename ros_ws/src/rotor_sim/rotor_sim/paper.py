@@ -6,6 +6,11 @@ Table's durations and steps on all cores, repeats each at half the step
 pressure, writes the paper's kinds of figures (:mod:`rotor_sim.plots`),
 ``results.json`` and ``report.md``.  The numerics here know nothing of
 plotting; the claims compared against live in ``config/paper_claims.yaml``.
+
+The results are typed records (:class:`RunResult`, :class:`Features`,
+:class:`SpectralLine`, :class:`Convergence`, :class:`Verdict`,
+:class:`Reproduction`); each has a ``to_json()`` giving the plain data of
+``results.json``.
 """
 
 from __future__ import annotations
@@ -14,8 +19,9 @@ import json
 import logging
 import os
 import time
+from collections.abc import Mapping
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, fields, replace
 from multiprocessing import get_context
 from pathlib import Path
 from typing import Any, Callable
@@ -26,7 +32,7 @@ import yaml
 from .cases import load_table, resolve_run, table_path
 from .report import clean_json
 from .simulation import Samples, run, steps_per_sample
-from .spectrum import hann, interpolate_peak
+from .spectrum import Peak, fft_friendly, hann, interpolate_peak
 
 log = logging.getLogger(__name__)
 
@@ -69,26 +75,433 @@ class Job:
         return f"sim{self.case}_{self.bearing}_{self.reading}{half}"
 
 
+@dataclass(frozen=True)
+class Claim:
+    """What the paper states of one run (an entry of ``config/paper_claims.yaml``).
+
+    Attributes
+    ----------
+    case : int
+        Simulation number of Table 1.
+    bearing : str
+        ``"uncavitated"`` or ``"cavitated"``.
+    quote : str
+        The paper's words, verbatim.
+    frequencies : tuple of float
+        Spectral lines the text names, Hz.
+    disc_orbit_radius : float or None
+        Steady disc orbit radius the text states, m.
+    journal_near_clearance : bool
+        The journal's steady orbit is "a circle with a radius value very close to the radial
+        clearance".
+    differs_from_case : int or None
+        Simulation whose final motion the text says this run's differs from.
+    """
+
+    case: int
+    bearing: str
+    quote: str
+    frequencies: tuple[float, ...] = ()
+    disc_orbit_radius: float | None = None
+    journal_near_clearance: bool = False
+    differs_from_case: int | None = None
+
+    @classmethod
+    def from_yaml(cls, entry: Mapping[str, Any]) -> Claim:
+        """The claim of one ``runs`` entry of ``paper_claims.yaml``."""
+        return cls(**{**entry, "frequencies": tuple(entry.get("frequencies") or ())})
+
+
+@dataclass(frozen=True)
+class SpectralLine:
+    """A peak of a normalised power spectrum: a :class:`~rotor_sim.spectrum.Peak` and its power.
+
+    Attributes
+    ----------
+    peak : Peak
+        Interpolated frequency (Hz) and amplitude (m, the signal's unit).
+    relative_power : float
+        Power at the peak's bin over the strongest chosen peak's (dimensionless, at most 1).
+    """
+
+    peak: Peak
+    relative_power: float
+
+    @property
+    def frequency(self) -> float:
+        """Interpolated frequency of the line, Hz."""
+        return self.peak.frequency
+
+    @property
+    def amplitude(self) -> float:
+        """Interpolated amplitude of the line, m (the signal's unit)."""
+        return self.peak.amplitude
+
+    def to_json(self) -> dict[str, Any]:
+        """The line as in results.json: frequency, relative power, amplitude."""
+        return {
+            "frequency": self.frequency,
+            "relative_power": self.relative_power,
+            "amplitude": self.amplitude,
+        }
+
+
+@dataclass(frozen=True)
+class Contact:
+    """The journal reaching the bearing wall, which ends a run.
+
+    Attributes
+    ----------
+    time : float
+        Simulated time of the contact, s.
+    eccentricity : float
+        Journal eccentricity ratio reached (dimensionless, about 1).
+    """
+
+    time: float
+    eccentricity: float
+
+
+@dataclass(frozen=True)
+class DiscOrbit:
+    """The disc centre's orbit over the steady part of the record.
+
+    Attributes
+    ----------
+    centre : tuple of float
+        Mean (x, y) of the disc centre, m.
+    radius_min, radius_max, radius_mean : float
+        Distance of the disc centre from ``centre``: least, largest and mean, m.
+    """
+
+    centre: tuple[float, float]
+    radius_min: float
+    radius_max: float
+    radius_mean: float
+
+
+@dataclass(frozen=True)
+class JournalEccentricity:
+    """The journal's eccentricity ratio (distance from the bearing centre / clearance).
+
+    Attributes
+    ----------
+    steady_min, steady_max : float
+        Least and largest over the steady part of the record (dimensionless).
+    overall_max : float
+        Largest over the whole record (dimensionless).
+    """
+
+    steady_min: float
+    steady_max: float
+    overall_max: float
+
+
+@dataclass(frozen=True)
+class Features:
+    """Numbers of a run the report compares with the paper.
+
+    Attributes
+    ----------
+    sample_rate : float
+        Sample rate of the record, Hz.
+    steady_from, steady_to : float
+        Time span of the steady part (spectra and steady-state numbers), s.
+    peaks : mapping of str to tuple of SpectralLine
+        Strongest lines of each signal of :data:`SIGNALS` over the steady part, strongest first.
+    peaks_whole_record : mapping of str to tuple of SpectralLine, or None
+        The same over the whole record, when asked for.
+    disc_orbit : DiscOrbit
+        The disc centre's steady orbit.
+    journal_eps : JournalEccentricity
+        The journal's eccentricity ratio range.
+    """
+
+    sample_rate: float
+    steady_from: float
+    steady_to: float
+    peaks: Mapping[str, tuple[SpectralLine, ...]]
+    peaks_whole_record: Mapping[str, tuple[SpectralLine, ...]] | None
+    disc_orbit: DiscOrbit
+    journal_eps: JournalEccentricity
+
+    def to_json(self) -> dict[str, Any]:
+        """The features as in results.json (spread into the run's record)."""
+        out: dict[str, Any] = {
+            "sample_rate": self.sample_rate,
+            "steady_from": self.steady_from,
+            "steady_to": self.steady_to,
+            "peaks": _peaks_json(self.peaks),
+        }
+        if self.peaks_whole_record is not None:
+            out["peaks_whole_record"] = _peaks_json(self.peaks_whole_record)
+        out["disc_orbit"] = asdict(self.disc_orbit)
+        out["journal_eps"] = asdict(self.journal_eps)
+        return out
+
+
+def _peaks_json(peaks: Mapping[str, tuple[SpectralLine, ...]]) -> dict[str, list[dict]]:
+    return {name: [p.to_json() for p in lines] for name, lines in peaks.items()}
+
+
+@dataclass(frozen=True)
+class Convergence:
+    """How far a run moves at half its step.
+
+    ``Convergence()`` (no ``dt_half``) stands for a run without a half-step repeat.  The shifts
+    are given when neither step reaches the journal contact, ``contact_times`` when both do,
+    ``reason`` whenever the journal reaches the wall.
+
+    Attributes
+    ----------
+    dt_half : float or None
+        Step of the repeat, s; None when there is none.
+    dominant_shift_hz : float or None
+        Shift of the dominant disc x line, Hz.
+    radius_change_rel : float or None
+        Relative change of the mean disc orbit radius (dimensionless).
+    journal_eps_change : float or None
+        Change of the journal's largest steady eccentricity ratio (dimensionless).
+    resolution_hz : float or None
+        Spectral resolution of the steady part, Hz.
+    converged : bool
+        Within the report's tolerances.
+    contact_times : tuple of float or None
+        Journal contact time at the Table's step and at half of it, s.
+    reason : str or None
+        Explanation when the journal reaches the wall.
+    """
+
+    dt_half: float | None = None
+    dominant_shift_hz: float | None = None
+    radius_change_rel: float | None = None
+    journal_eps_change: float | None = None
+    resolution_hz: float | None = None
+    converged: bool = False
+    contact_times: tuple[float, float] | None = None
+    reason: str | None = None
+
+    @property
+    def ran(self) -> bool:
+        """Whether there was a half-step repeat to compare with."""
+        return self.dt_half is not None
+
+    def to_json(self) -> dict[str, Any]:
+        """The convergence as in results.json: the fields given; {} without a repeat."""
+        if not self.ran:
+            return {}
+        return {
+            f.name: getattr(self, f.name)
+            for f in fields(self)
+            if getattr(self, f.name) is not None
+        }
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """A run against the paper's claim.
+
+    Attributes
+    ----------
+    outcome : str
+        ``"agrees"`` or ``"differs"``.
+    reason : str
+        Why it differs; empty when it agrees.
+    """
+
+    outcome: str
+    reason: str = ""
+
+    @property
+    def agrees(self) -> bool:
+        """Whether the run agrees with the claim."""
+        return self.outcome == "agrees"
+
+    def text(self, sep: str = " (", end: str = ")") -> str:
+        """The outcome followed by the reason, if any, as ``outcome<sep>reason<end>``."""
+        return self.outcome + (f"{sep}{self.reason}{end}" if self.reason else "")
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """One run of the reproduction: its parameters, what it computed and how it compares.
+
+    Attributes
+    ----------
+    key : str
+        Name of the run (:attr:`Job.key`).
+    case : int
+        Simulation number of Table 1.
+    bearing : str
+        ``"uncavitated"`` or ``"cavitated"``.
+    reading : str
+        Reading of the Table (a key of :data:`READINGS`).
+    dt : float
+        Integration step, s.
+    duration : float
+        Simulated duration asked for, s.
+    steps : int
+        RK4 steps asked for.
+    wall_time_s : float
+        Wall time of the simulation, s.
+    natural_frequency : float
+        Natural frequency sqrt(k/m)/(2 pi) of the disc, Hz.
+    speed : float
+        Rotor speed, Hz.
+    static_load : float
+        Static load W per bearing, N.
+    supply_force : float
+        Supply-pressure term 2 R L p0 of Eq. (7), N.
+    clearance : float
+        Radial clearance, m.
+    contact : Contact or None
+        The journal reaching the wall, if it does.
+    simulated_to : float
+        Last simulated time, s.
+    features : Features or None
+        What the record shows; None for a record too short to measure.
+    figures : tuple of str or None
+        File names of the run's figures, when drawn.
+    convergence : Convergence or None
+        Against the half-step repeat, for the runs the paper states something of.
+    verdict : Verdict or None
+        Against the paper's claim, with the spectra of the steady part.
+    verdict_whole_record : Verdict or None
+        The same with the spectra of the whole record, when they were computed.
+    """
+
+    key: str
+    case: int
+    bearing: str
+    reading: str
+    dt: float
+    duration: float
+    steps: int
+    wall_time_s: float
+    natural_frequency: float
+    speed: float
+    static_load: float
+    supply_force: float
+    clearance: float
+    contact: Contact | None
+    simulated_to: float
+    features: Features | None = None
+    figures: tuple[str, ...] | None = None
+    convergence: Convergence | None = None
+    verdict: Verdict | None = None
+    verdict_whole_record: Verdict | None = None
+
+    @property
+    def peaks(self) -> Mapping[str, tuple[SpectralLine, ...]]:
+        """Lines of the steady part per signal; empty without features."""
+        return self.features.peaks if self.features else {}
+
+    def lines(self, which: str = "peaks") -> Mapping[str, tuple[SpectralLine, ...]]:
+        """Lines per signal of ``which``: ``"peaks"`` or ``"peaks_whole_record"``."""
+        if self.features is None:
+            return {}
+        return getattr(self.features, which) or {}
+
+    @property
+    def disc_orbit(self) -> DiscOrbit:
+        """The disc centre's steady orbit (a run with features only)."""
+        assert self.features is not None, f"{self.key}: no features"
+        return self.features.disc_orbit
+
+    @property
+    def journal_eps(self) -> JournalEccentricity:
+        """The journal's eccentricity ratio range (a run with features only)."""
+        assert self.features is not None, f"{self.key}: no features"
+        return self.features.journal_eps
+
+    def to_json(self) -> dict[str, Any]:
+        """The run as in results.json (a flat record; NaN left to :func:`clean_json`)."""
+        out: dict[str, Any] = {
+            "key": self.key,
+            "case": self.case,
+            "bearing": self.bearing,
+            "reading": self.reading,
+            "dt": self.dt,
+            "duration": self.duration,
+            "steps": self.steps,
+            "wall_time_s": self.wall_time_s,
+            "natural_frequency": self.natural_frequency,
+            "speed": self.speed,
+            "static_load": self.static_load,
+            "supply_force": self.supply_force,
+            "clearance": self.clearance,
+            "contact": None if self.contact is None else asdict(self.contact),
+            "simulated_to": self.simulated_to,
+        }
+        out.update(self.features.to_json() if self.features else {"peaks": {}})
+        if self.figures is not None:
+            out["figures"] = list(self.figures)
+        if self.convergence is not None:
+            out["convergence"] = self.convergence.to_json()
+        if self.verdict is not None:
+            out["verdict"], out["reason"] = self.verdict.outcome, self.verdict.reason
+        if self.verdict_whole_record is not None:
+            out["verdict_whole_record"] = self.verdict_whole_record.outcome
+            out["reason_whole_record"] = self.verdict_whole_record.reason
+        return out
+
+
+@dataclass(frozen=True)
+class Reproduction:
+    """Everything :func:`reproduce` ran: the runs and the totals.
+
+    Attributes
+    ----------
+    wall_time_s : float
+        Wall time of all runs, s.
+    workers : int
+        Worker processes.
+    duration : float or None
+        Duration of every run, s; None for the Table's.
+    runs : mapping of str to RunResult
+        The runs by :attr:`RunResult.key`, in the order they finished.
+    total_steps : int
+        RK4 steps of all runs.
+    """
+
+    wall_time_s: float
+    workers: int
+    duration: float | None
+    runs: Mapping[str, RunResult]
+    total_steps: int
+
+    def to_json(self) -> dict[str, Any]:
+        """The content of results.json (NaN left to :func:`clean_json`)."""
+        return {
+            "wall_time_s": self.wall_time_s,
+            "workers": self.workers,
+            "duration": self.duration,
+            "runs": {k: r.to_json() for k, r in self.runs.items()},
+            "total_steps": self.total_steps,
+        }
+
+
 def claims_path() -> Path:
     """Path of ``paper_claims.yaml`` (what the paper says of each run), beside Table 1."""
     return table_path().with_name("paper_claims.yaml")
 
 
-def load_claims() -> list[dict]:
-    """The paper's claims, one dict per run, from :func:`claims_path`."""
+def load_claims() -> list[Claim]:
+    """The paper's claims, one per run, from :func:`claims_path`."""
     with open(claims_path(), encoding="utf-8") as fh:
-        return yaml.safe_load(fh)["runs"]
+        return [Claim.from_yaml(c) for c in yaml.safe_load(fh)["runs"]]
 
 
-def spectral_peaks(x: np.ndarray, fs: float, n: int = 5) -> list[dict]:
+def spectral_peaks(x: np.ndarray, fs: float, n: int = 5) -> list[SpectralLine]:
     """The ``n`` strongest peaks of the normalised power spectrum of ``x`` sampled at ``fs`` Hz.
 
-    Each peak is a dict of its frequency (Hz) and relative power.
+    Each line holds its interpolated :class:`~rotor_sim.spectrum.Peak` and relative power;
+    strongest first.
     """
     if len(x) < 16:
         return []
     # a length with small prime factors (a record of N + 1 samples can be prime: a very slow FFT)
-    x = x[len(x) % 2048 :] if len(x) > 8192 else x
+    x = fft_friendly(x)
     w = hann(len(x))
     amp = 2.0 * np.abs(np.fft.rfft((x - x.mean()) * w)) / w.sum()
     df = fs / len(x)
@@ -105,17 +518,7 @@ def spectral_peaks(x: np.ndarray, fs: float, n: int = 5) -> list[dict]:
         if len(chosen) == n:
             break
     pmax = max(p[k] for k in chosen) if chosen else 1.0
-    out = []
-    for k in chosen:
-        pk = interpolate_peak(amp, k, df)
-        out.append(
-            {
-                "frequency": pk.frequency,
-                "relative_power": float(p[k] / pmax),
-                "amplitude": pk.amplitude,
-            }
-        )
-    return out
+    return [SpectralLine(interpolate_peak(amp, k, df), float(p[k] / pmax)) for k in chosen]
 
 
 def steady_part(s: Samples) -> slice:
@@ -125,42 +528,46 @@ def steady_part(s: Samples) -> slice:
     return slice(int(np.searchsorted(s.t, s.t[-1] - span)), None)
 
 
-def features(s: Samples, clearance: float, whole_record: bool = False) -> dict:
-    """Numbers the report compares: spectra peaks, orbit radii, journal eccentricity range."""
+def features(s: Samples, clearance: float, whole_record: bool = False) -> Features:
+    """Numbers the report compares: spectra peaks, orbit radii, journal eccentricity range.
+
+    ``clearance`` (m) scales the journal's eccentricity; ``whole_record`` also takes the spectra
+    of the whole record.
+    """
     fs = 1.0 / float(np.median(np.diff(s.t[:100]))) if len(s) > 2 else float("nan")
     st = steady_part(s)
-    out: dict[str, Any] = {
-        "sample_rate": fs,
-        "steady_from": float(s.t[st][0]),
-        "steady_to": float(s.t[-1]),
-        "peaks": {},
-    }
-    if whole_record:
-        out["peaks_whole_record"] = {}
-    for name in SIGNALS:
-        out["peaks"][name] = spectral_peaks(s.column(name)[st], fs)
-        if whole_record:
-            # the paper does not say which part of the record its spectra use: the whole one, for
-            # comparison
-            out["peaks_whole_record"][name] = spectral_peaks(s.column(name), fs)
+    peaks = {name: tuple(spectral_peaks(s.column(name)[st], fs)) for name in SIGNALS}
+    # the paper does not say which part of the record its spectra use: the whole one, for
+    # comparison
+    whole = (
+        {name: tuple(spectral_peaks(s.column(name), fs)) for name in SIGNALS}
+        if whole_record
+        else None
+    )
     xc, yc = s.column("xc")[st], s.column("yc")[st]
     r = np.hypot(xc - xc.mean(), yc - yc.mean())
-    out["disc_orbit"] = {
-        "centre": [float(xc.mean()), float(yc.mean())],
-        "radius_min": float(r.min()),
-        "radius_max": float(r.max()),
-        "radius_mean": float(r.mean()),
-    }
     ej = np.hypot(s.column("xj"), s.column("yj")) / clearance
-    out["journal_eps"] = {
-        "steady_min": float(ej[st].min()),
-        "steady_max": float(ej[st].max()),
-        "overall_max": float(ej.max()),
-    }
-    return out
+    return Features(
+        sample_rate=fs,
+        steady_from=float(s.t[st][0]),
+        steady_to=float(s.t[-1]),
+        peaks=peaks,
+        peaks_whole_record=whole,
+        disc_orbit=DiscOrbit(
+            centre=(float(xc.mean()), float(yc.mean())),
+            radius_min=float(r.min()),
+            radius_max=float(r.max()),
+            radius_mean=float(r.mean()),
+        ),
+        journal_eps=JournalEccentricity(
+            steady_min=float(ej[st].min()),
+            steady_max=float(ej[st].max()),
+            overall_max=float(ej.max()),
+        ),
+    )
 
 
-def run_job(job: Job, out_dir: str | None) -> dict:
+def run_job(job: Job, out_dir: str | None) -> RunResult:
     """One run (in a worker process): simulate, measure, and draw its figures."""
     logging.basicConfig(level=logging.WARNING)
     cfg = resolve_run(job.case, job.bearing, READINGS[job.reading])
@@ -170,36 +577,37 @@ def run_job(job: Job, out_dir: str | None) -> dict:
     t0 = time.perf_counter()
     s = run(cfg.params, cfg.bearing, dt, duration, stride=stride)
     wall = time.perf_counter() - t0
-    res: dict[str, Any] = {
-        "key": job.key,
-        "case": job.case,
-        "bearing": job.bearing,
-        "reading": job.reading,
-        "dt": dt,
-        "duration": duration,
-        "steps": int(round(duration / dt)),
-        "wall_time_s": wall,
-        "natural_frequency": cfg.params.natural_frequency,
-        "speed": cfg.params.speed,
-        "static_load": cfg.params.static_load,
-        "supply_force": cfg.params.supply_force,
-        "clearance": cfg.params.clearance,
-        "contact": None
-        if s.error is None
-        else {"time": s.error.time, "eccentricity": s.error.eccentricity},
-        "simulated_to": float(s.t[-1]),
-    }
-    res.update(
-        features(s, cfg.params.clearance, whole_record=job.plots) if len(s) > 32 else {"peaks": {}}
-    )
+    figures = None
     if job.plots and out_dir:
         from . import plots
 
-        res["figures"] = plots.run_figures(s, cfg, Path(out_dir), job.key, steady_part(s))
-    return res
+        figures = tuple(plots.run_figures(s, cfg, Path(out_dir), job.key, steady_part(s)))
+    return RunResult(
+        key=job.key,
+        case=job.case,
+        bearing=job.bearing,
+        reading=job.reading,
+        dt=dt,
+        duration=duration,
+        steps=int(round(duration / dt)),
+        wall_time_s=wall,
+        natural_frequency=cfg.params.natural_frequency,
+        speed=cfg.params.speed,
+        static_load=cfg.params.static_load,
+        supply_force=cfg.params.supply_force,
+        clearance=cfg.params.clearance,
+        contact=None if s.error is None else Contact(s.error.time, s.error.eccentricity),
+        simulated_to=float(s.t[-1]),
+        features=features(s, cfg.params.clearance, whole_record=job.plots)
+        if len(s) > 32
+        else None,
+        figures=figures,
+    )
 
 
-def matches(freq: float, peaks: list[dict], min_power: float = 0.01) -> dict | None:
+def matches(
+    freq: float, peaks: list[SpectralLine], min_power: float = 0.01
+) -> SpectralLine | None:
     """The strongest peak within max(1 Hz, 5 %) of ``freq`` (Hz).
 
     Only peaks of at least ``min_power`` (relative power) count; None if there is none.
@@ -207,83 +615,79 @@ def matches(freq: float, peaks: list[dict], min_power: float = 0.01) -> dict | N
     tol = max(1.0, 0.05 * freq)
     best = None
     for p in peaks:
-        if p["relative_power"] >= min_power and abs(p["frequency"] - freq) <= tol:
-            if best is None or p["relative_power"] > best["relative_power"]:
+        if p.relative_power >= min_power and abs(p.frequency - freq) <= tol:
+            if best is None or p.relative_power > best.relative_power:
                 best = p
     return best
 
 
 def verdict(
-    claim: dict, res: dict, others: dict[str, dict], peaks: str = "peaks"
-) -> tuple[str, str]:
-    """(agrees|differs, reason) for one run against its claim, with the spectra of ``peaks``."""
-    if res.get("contact"):
-        c = res["contact"]
-        return (
+    claim: Claim, res: RunResult, others: Mapping[str, RunResult], peaks: str = "peaks"
+) -> Verdict:
+    """One run against its claim, with the spectra of ``peaks`` (``"peaks_whole_record"``)."""
+    if res.contact:
+        c = res.contact
+        return Verdict(
             "differs",
-            f"the journal reached the wall at t = {c['time']:.4g} s (epsilon "
-            f"{c['eccentricity']:.5f})",
+            f"the journal reached the wall at t = {c.time:.4g} s (epsilon {c.eccentricity:.5f})",
         )
     reasons = []
-    allpeaks = [p for name in SIGNALS for p in res[peaks].get(name, [])]
-    for f in claim.get("frequencies", []):
+    allpeaks = [p for name in SIGNALS for p in res.lines(peaks).get(name, ())]
+    for f in claim.frequencies:
         m = matches(f, allpeaks)
         if m is None:
-            top = ", ".join(f"{p['frequency']:.2f}" for p in res["peaks"].get("xc", [])[:3])
+            top = ", ".join(f"{p.frequency:.2f}" for p in res.peaks.get("xc", ())[:3])
             reasons.append(f"no line near {f:g} Hz (disc x peaks: {top} Hz)")
-    want_r = claim.get("disc_orbit_radius")
-    if want_r and not (0.5 * want_r <= res["disc_orbit"]["radius_max"] <= 2 * want_r):
-        reasons.append(
-            f"disc orbit radius {res['disc_orbit']['radius_max']:.3g} m, not ~{want_r:g} m"
-        )
-    if claim.get("journal_near_clearance") and res["journal_eps"]["steady_max"] < 0.9:
-        reasons.append(
-            f"journal orbit reaches only epsilon {res['journal_eps']['steady_max']:.3f}"
-        )
-    ref = claim.get("differs_from_case")
+    want_r = claim.disc_orbit_radius
+    if want_r and not (0.5 * want_r <= res.disc_orbit.radius_max <= 2 * want_r):
+        reasons.append(f"disc orbit radius {res.disc_orbit.radius_max:.3g} m, not ~{want_r:g} m")
+    if claim.journal_near_clearance and res.journal_eps.steady_max < 0.9:
+        reasons.append(f"journal orbit reaches only epsilon {res.journal_eps.steady_max:.3f}")
+    ref = claim.differs_from_case
     if ref:
-        other = others.get(f"sim{ref}_{res['bearing']}_{res['reading']}")
-        if other and not other.get("contact"):
-            a, b = res["disc_orbit"]["radius_mean"], other["disc_orbit"]["radius_mean"]
-            fa = {round(p["frequency"], 1) for p in res["peaks"]["xc"][:3]}
-            fb = {round(p["frequency"], 1) for p in other["peaks"]["xc"][:3]}
+        other = others.get(f"sim{ref}_{res.bearing}_{res.reading}")
+        if other and not other.contact:
+            a, b = res.disc_orbit.radius_mean, other.disc_orbit.radius_mean
+            fa = {round(p.frequency, 1) for p in res.peaks["xc"][:3]}
+            fb = {round(p.frequency, 1) for p in other.peaks["xc"][:3]}
             if abs(a - b) <= 0.05 * max(a, b) and fa == fb:
                 reasons.append(
                     f"the final motion equals Simulation {ref}'s (orbit radius {a:.3g} m, same "
                     "lines)"
                 )
-    return ("agrees", "") if not reasons else ("differs", "; ".join(reasons))
+    return Verdict("agrees") if not reasons else Verdict("differs", "; ".join(reasons))
 
 
-def convergence(res: dict, half: dict | None) -> dict:
-    """How far a run moves at half its step (``half``): shifts and verdict; {} without one."""
+def convergence(res: RunResult, half: RunResult | None) -> Convergence:
+    """How far a run moves at half its step (``half``); ``Convergence()`` without one."""
     if half is None:
-        return {}
-    out: dict[str, Any] = {"dt_half": half["dt"]}
-    if bool(res.get("contact")) != bool(half.get("contact")):
-        out.update(
+        return Convergence()
+    if bool(res.contact) != bool(half.contact):
+        return Convergence(
+            dt_half=half.dt,
             converged=False,
             reason="journal contact "
-            + ("only at the Table's step" if res.get("contact") else "only at half the step"),
+            + ("only at the Table's step" if res.contact else "only at half the step"),
         )
-        return out
-    if res.get("contact"):
-        ta, tb = res["contact"]["time"], half["contact"]["time"]
-        out.update(
+    if res.contact and half.contact:
+        ta, tb = res.contact.time, half.contact.time
+        return Convergence(
+            dt_half=half.dt,
             converged=abs(ta - tb) < 0.05 * ta,
-            contact_times=[ta, tb],
+            contact_times=(ta, tb),
             reason=f"journal contact at both steps, at t = {ta:.4g} s and {tb:.4g} s",
         )
-        return out
-    f1 = res["peaks"]["xc"][0]["frequency"] if res["peaks"]["xc"] else float("nan")
-    f2 = half["peaks"]["xc"][0]["frequency"] if half["peaks"]["xc"] else float("nan")
-    df = 1.0 / max(1e-9, res["steady_to"] - res["steady_from"])
-    r1, r2 = res["disc_orbit"]["radius_mean"], half["disc_orbit"]["radius_mean"]
-    e1, e2 = res["journal_eps"]["steady_max"], half["journal_eps"]["steady_max"]
+    assert res.features is not None and half.features is not None
+    f1 = res.peaks["xc"][0].frequency if res.peaks["xc"] else float("nan")
+    f2 = half.peaks["xc"][0].frequency if half.peaks["xc"] else float("nan")
+    df = 1.0 / max(1e-9, res.features.steady_to - res.features.steady_from)
+    r1, r2 = res.disc_orbit.radius_mean, half.disc_orbit.radius_mean
+    e1, e2 = res.journal_eps.steady_max, half.journal_eps.steady_max
     rel = abs(r1 - r2) / max(abs(r2), 1e-300)
     # converged: the dominant line stays within 1.5 bins or 0.1 %, the orbit within 5 %, epsilon
     # within 0.01
-    out.update(
+    return Convergence(
+        dt_half=half.dt,
         dominant_shift_hz=abs(f1 - f2),
         radius_change_rel=rel,
         journal_eps_change=abs(e1 - e2),
@@ -292,7 +696,6 @@ def convergence(res: dict, half: dict | None) -> dict:
             abs(f1 - f2) <= max(1.5 * df, 1e-3 * abs(f1)) and rel <= 0.05 and abs(e1 - e2) <= 0.01
         ),
     )
-    return out
 
 
 def plan(duration: float | None, with_convergence: bool, with_readings: bool) -> list[Job]:
@@ -320,7 +723,7 @@ def reproduce(
     with_convergence: bool = True,
     with_readings: bool = True,
     progress: Callable[[int, int, str], None] | None = None,
-) -> dict:
+) -> Reproduction:
     """Run everything; write figures, results.json and report.md into ``out``; return results."""
     out.mkdir(parents=True, exist_ok=True)
     todo = plan(duration, with_convergence, with_readings)
@@ -332,54 +735,66 @@ def reproduce(
 
     todo.sort(key=cost, reverse=True)  # longest first: both cores stay busy to the end
     t0 = time.perf_counter()
-    results: dict[str, dict] = {}
+    results: dict[str, RunResult] = {}
     workers = jobs or os.cpu_count() or 1
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
         futs = {pool.submit(run_job, j, str(out)): j for j in todo}
         for i, fut in enumerate(as_completed(futs), 1):
             r = fut.result()
-            results[r["key"]] = r
+            results[r.key] = r
             if progress:
-                progress(i, len(todo), f"{r['key']} ({r['wall_time_s']:.1f} s)")
+                progress(i, len(todo), f"{r.key} ({r.wall_time_s:.1f} s)")
     total = time.perf_counter() - t0
     claims = load_claims()
     rows = []
     for c in claims:
-        key = f"sim{c['case']}_{c['bearing']}_literal"
+        key = f"sim{c.case}_{c.bearing}_literal"
         res = results[key]
-        res["convergence"] = convergence(res, results.get(key + "_dt0.5"))
-        res["verdict"], res["reason"] = verdict(c, res, results)
-        if "peaks_whole_record" in res:
-            res["verdict_whole_record"], res["reason_whole_record"] = verdict(
-                c, res, results, "peaks_whole_record"
-            )
-        alt = results.get(f"sim{c['case']}_{c['bearing']}_no_supply_pressure")
+        res = results[key] = replace(
+            res,
+            convergence=convergence(res, results.get(key + "_dt0.5")),
+            verdict=verdict(c, res, results),
+            verdict_whole_record=verdict(c, res, results, "peaks_whole_record")
+            if res.features is not None and res.features.peaks_whole_record is not None
+            else None,
+        )
+        alt_key = f"sim{c.case}_{c.bearing}_no_supply_pressure"
+        alt = results.get(alt_key)
         if alt:
-            alt["verdict"], alt["reason"] = verdict(c, alt, results)
-        dw = results.get(f"sim{c['case']}_{c['bearing']}_double_weight")
+            alt = results[alt_key] = replace(alt, verdict=verdict(c, alt, results))
+        dw_key = f"sim{c.case}_{c.bearing}_double_weight"
+        dw = results.get(dw_key)
         if dw:
-            dw["verdict"], dw["reason"] = verdict(c, dw, results)
+            results[dw_key] = replace(dw, verdict=verdict(c, dw, results))
         rows.append((c, res, alt))
-    summary = {
-        "wall_time_s": total,
-        "workers": workers,
-        "duration": duration,
-        "runs": results,
-        "total_steps": sum(r["steps"] for r in results.values()),
-    }
-    (out / "results.json").write_text(json.dumps(clean_json(summary), indent=1, allow_nan=False))
+    summary = Reproduction(
+        wall_time_s=total,
+        workers=workers,
+        duration=duration,
+        runs=results,
+        total_steps=sum(r.steps for r in results.values()),
+    )
+    (out / "results.json").write_text(
+        json.dumps(clean_json(summary.to_json()), indent=1, allow_nan=False)
+    )
     (out / "report.md").write_text(render_report(rows, summary))
     return summary
 
 
-def _peaks_text(res: dict, name: str = "xc", n: int = 3, which: str = "peaks") -> str:
-    ps = res.get(which, {}).get(name, [])[:n]
-    return ", ".join(f"{p['frequency']:.2f} Hz ({p['relative_power']:.2f})" for p in ps) or "–"
+def _peaks_text(res: RunResult, name: str = "xc", n: int = 3, which: str = "peaks") -> str:
+    ps = res.lines(which).get(name, ())[:n]
+    return ", ".join(f"{p.frequency:.2f} Hz ({p.relative_power:.2f})" for p in ps) or "–"
 
 
-def render_report(rows, summary) -> str:
-    """The text of report.md: the paper's claims against the runs, verdicts, readings examined."""
-    dur = summary.get("duration")
+def render_report(
+    rows: list[tuple[Claim, RunResult, RunResult | None]], summary: Reproduction
+) -> str:
+    """The text of report.md: the paper's claims against the runs, verdicts, readings examined.
+
+    ``rows`` are the claims with their literal run and its ``no_supply_pressure`` repeat (or
+    None), every run assessed.
+    """
+    dur = summary.duration
     span = (
         "the Table's durations and steps"
         if dur is None
@@ -388,9 +803,9 @@ def render_report(rows, summary) -> str:
     L = [
         "# Reproduction of Simulations 1–5 (seed paper, Table 1)",
         "",
-        f"Ten runs at {span} ({summary['total_steps']:.3g} RK4 steps in all, with the half-step "
-        f"and alternative-reading repeats), {summary['wall_time_s']:.1f} s wall on "
-        f"{summary['workers']} worker(s).  Spectra and steady-state numbers come from the last "
+        f"Ten runs at {span} ({summary.total_steps:.3g} RK4 steps in all, with the half-step "
+        f"and alternative-reading repeats), {summary.wall_time_s:.1f} s wall on "
+        f"{summary.workers} worker(s).  Spectra and steady-state numbers come from the last "
         "10 % of each record (at least 10 s); peaks are of the normalised power spectrum, "
         "relative power in brackets.",
         "",
@@ -398,17 +813,17 @@ def render_report(rows, summary) -> str:
         "|---|---|---|---|",
     ]
     for c, r, _alt in rows:
-        name = f"Sim. {c['case']} {c['bearing']}"
-        if r.get("contact"):
-            got = f"journal reaches the wall at t = {r['contact']['time']:.4g} s"
+        assert r.verdict is not None
+        name = f"Sim. {c.case} {c.bearing}"
+        if r.contact:
+            got = f"journal reaches the wall at t = {r.contact.time:.4g} s"
         else:
             got = (
                 f"disc x: {_peaks_text(r)}; journal x: {_peaks_text(r, 'xj')}; disc orbit radius "
-                f"{r['disc_orbit']['radius_mean']:.3g} m; journal ε "
-                f"{r['journal_eps']['steady_min']:.3f}–{r['journal_eps']['steady_max']:.3f}"
+                f"{r.disc_orbit.radius_mean:.3g} m; journal ε "
+                f"{r.journal_eps.steady_min:.3f}–{r.journal_eps.steady_max:.3f}"
             )
-        v = r["verdict"] + (f": {r['reason']}" if r["reason"] else "")
-        L.append(f"| {name} | {c['quote']} | {got} | {v} |")
+        L.append(f"| {name} | {c.quote} | {got} | {r.verdict.text(': ', '')} |")
     L += [
         "",
         "## Convergence (the same run at half the step)",
@@ -421,20 +836,19 @@ def render_report(rows, summary) -> str:
         "|---|---|---|",
     ]
     for c, r, _ in rows:
-        cv = r.get("convergence") or {}
-        if not cv:
+        cv = r.convergence
+        if cv is None or not cv.ran:
             text = "not run"
-        elif "dominant_shift_hz" in cv:
+        elif cv.dominant_shift_hz is not None:
+            assert cv.radius_change_rel is not None and cv.journal_eps_change is not None
             text = (
-                f"{'converged' if cv['converged'] else '**not converged**'}: dominant line moves "
-                f"{cv['dominant_shift_hz']:.3g} Hz, disc orbit radius "
-                f"{100 * cv['radius_change_rel']:.2g} %, journal ε {cv['journal_eps_change']:.2g}"
+                f"{'converged' if cv.converged else '**not converged**'}: dominant line moves "
+                f"{cv.dominant_shift_hz:.3g} Hz, disc orbit radius "
+                f"{100 * cv.radius_change_rel:.2g} %, journal ε {cv.journal_eps_change:.2g}"
             )
         else:
-            text = (
-                "converged" if cv.get("converged") else "**not converged**"
-            ) + f": {cv.get('reason', '')}"
-        L.append(f"| Sim. {c['case']} {c['bearing']} | {r['dt']:g} s | {text} |")
+            text = ("converged" if cv.converged else "**not converged**") + f": {cv.reason or ''}"
+        L.append(f"| Sim. {c.case} {c.bearing} | {r.dt:g} s | {text} |")
     L += [
         "",
         "## Interpretation: the supply-pressure term 2RLp0 of Eq. (7)",
@@ -444,22 +858,17 @@ def render_report(rows, summary) -> str:
         "|---|---|---|---|---|---|",
     ]
     for c, r, alt in rows:
-        if c["bearing"] != "cavitated":
+        if c.bearing != "cavitated":
             continue
-        lit = r["verdict"] + (f" ({r['reason']})" if r["reason"] else "")
-        al = (
-            "–"
-            if alt is None
-            else alt["verdict"] + (f" ({alt['reason']})" if alt["reason"] else "")
-        )
+        assert r.verdict is not None
+        lit = r.verdict.text()
+        al = "–" if alt is None or alt.verdict is None else alt.verdict.text()
         L.append(
-            f"| {c['case']} | {r['static_load']:.4g} N | {r['supply_force']:.4g} N | "
-            f"{r['supply_force'] / r['static_load']:.3g} | {lit} | {al} |"
+            f"| {c.case} | {r.static_load:.4g} N | {r.supply_force:.4g} N | "
+            f"{r.supply_force / r.static_load:.3g} | {lit} | {al} |"
         )
     ratios = {
-        c["case"]: r["supply_force"] / r["static_load"]
-        for c, r, _ in rows
-        if c["bearing"] == "cavitated"
+        c.case: r.supply_force / r.static_load for c, r, _ in rows if c.bearing == "cavitated"
     }
     big = [k for k, v in ratios.items() if v > 1]
     L += [
@@ -480,15 +889,12 @@ def render_report(rows, summary) -> str:
         "| run | literal (W = m g) | double_weight (W = 2 m g) |",
         "|---|---|---|",
     ]
-
-    def fmt(x):
-        return x["verdict"] + (f" ({x['reason']})" if x["reason"] else "")
-
     for c, r, _ in rows:
-        dw = summary["runs"].get(f"sim{c['case']}_{c['bearing']}_double_weight")
+        dw = summary.runs.get(f"sim{c.case}_{c.bearing}_double_weight")
         if dw is None:
             continue
-        L.append(f"| Sim. {c['case']} {c['bearing']} | {fmt(r)} | {fmt(dw)} |")
+        assert r.verdict is not None and dw.verdict is not None
+        L.append(f"| Sim. {c.case} {c.bearing} | {r.verdict.text()} | {dw.verdict.text()} |")
     L += [
         "",
         "## Interpretation: the part of the record the spectra come from",
@@ -500,11 +906,12 @@ def render_report(rows, summary) -> str:
         "|---|---|---|---|",
     ]
     for c, r, _ in rows:
-        if "verdict_whole_record" not in r:
+        if r.verdict_whole_record is None:
             continue
+        assert r.verdict is not None
         L.append(
-            f"| Sim. {c['case']} {c['bearing']} | {r['verdict']} | {r['verdict_whole_record']}"
-            f"{' (' + r['reason_whole_record'] + ')' if r['reason_whole_record'] else ''} | "
+            f"| Sim. {c.case} {c.bearing} | {r.verdict.outcome} | "
+            f"{r.verdict_whole_record.text()} | "
             f"{_peaks_text(r, 'xc', 3, 'peaks_whole_record')} |"
         )
     L += [

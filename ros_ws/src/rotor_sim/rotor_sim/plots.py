@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .spectrum import hann
+from .spectrum import fft_friendly, hann
 
 MAX_POINTS = 8000  # per line: enough for the eye, cheap to draw
 
@@ -115,7 +115,7 @@ def run_figures(s, cfg, out: Path, key: str, steady: slice) -> list[str]:
     ):
         for name in names:
             x = s.column(name)[steady]
-            x = x[len(x) % 2048 :] if len(x) > 8192 else x  # FFT-friendly length
+            x = fft_friendly(x)
             w = hann(len(x))
             p = np.abs(np.fft.rfft((x - x.mean()) * w)) ** 2
             f = np.fft.rfftfreq(len(x), dt)

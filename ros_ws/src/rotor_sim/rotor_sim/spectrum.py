@@ -28,6 +28,15 @@ def hann(n: int) -> np.ndarray:
     return _hann(int(n))
 
 
+def fft_friendly(x: np.ndarray) -> np.ndarray:
+    """The newest samples of ``x`` whose count is a multiple of 2048 (a fast FFT length).
+
+    Records up to 8192 samples are kept whole; longer ones lose at most 2047 of their oldest
+    samples, so the transform's length has only small prime factors.
+    """
+    return x[len(x) % 2048 :] if len(x) > 8192 else x
+
+
 def hann_response(delta: np.ndarray | float) -> np.ndarray | float:
     """Magnitude of the Hann window's spectrum ``delta`` bins off a tone, normalised to 1 at 0."""
     d = np.asarray(delta, dtype=np.float64)

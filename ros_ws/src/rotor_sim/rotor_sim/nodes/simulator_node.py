@@ -19,7 +19,7 @@ from std_srvs.srv import Trigger
 
 from . import ros_common as rc
 from .base import RotorSimNode, StartupError, run_node
-from ..blocks import FRAMES, serialize
+from ..blocks import FRAMES, serialize, serialize_clock, serialize_shaft
 from ..cases import load_table, resolve_run
 from ..errors import ParameterError
 from ..params import PARAMETERS, BearingModel
@@ -280,16 +280,11 @@ class SimulatorNode(RotorSimNode):
             return False
         for plane, pub in self.pub_planes.items():
             pub.publish(serialize(block.planes[plane], FRAMES[plane]))  # serialized once, by us
-        js = JointState()
         last_ns = block.stamp_ns + int(round(block.planes["disc"].t[-1] * 1e9))
-        js.header.stamp = rc.time_msg(last_ns)
-        js.name = ["shaft"]
-        js.position = [block.theta]
-        js.velocity = [block.omega]
-        self.pub_shaft.publish(js)
+        self.pub_shaft.publish(serialize_shaft(last_ns, block.theta, block.omega))
         self.activity += 1
         if self.pub_clock is not None:
-            self.pub_clock.publish(Clock(clock=rc.time_msg(block.end_ns)))
+            self.pub_clock.publish(serialize_clock(block.end_ns))
         now = time.monotonic()
         self._rtf_window.append((now, block.end_ns))
         while len(self._rtf_window) > 2 and now - self._rtf_window[0][0] > 2.0:
