@@ -408,16 +408,23 @@ def test_direct_block_serialization_is_what_rclpy_makes(frame, n):
         (f.name, f.offset, f.datatype, f.count) for f in want.fields
     ]
     assert bytes(got.data) == bytes(want.data)
+    # and an independent CDR reader that checks the message size exactly
+    from rosbags.typesys import Stores, get_typestore
+
+    r = get_typestore(Stores.ROS2_JAZZY).deserialize_cdr(ours, "sensor_msgs/msg/PointCloud2")
+    assert r.width == n and r.header.frame_id == frame and bytes(r.data) == bytes(want.data)
 
 
 def test_direct_shaft_and_clock_serialization_is_what_rclpy_makes():
-    """blocks.serialize_shaft / serialize_clock (what the simulator publishes) decode with rclpy."""
-    from builtin_interfaces.msg import Time
-    from rclpy.serialization import deserialize_message, serialize_message
+    """blocks.serialize_shaft / serialize_clock (what the simulator publishes) decode with rclpy
+    and with rosbags (an independent CDR reader that also checks the message size exactly)."""
+    from rclpy.serialization import deserialize_message
+    from rosbags.typesys import Stores, get_typestore
     from rosgraph_msgs.msg import Clock
 
     from rotor_sim.blocks import serialize_clock, serialize_shaft
 
+    store = get_typestore(Stores.ROS2_JAZZY)
     for stamp, angle, speed in [
         (0, 0.0, 0.0),
         (123_456_789_012, 1.25, 628.3),
@@ -435,8 +442,13 @@ def test_direct_shaft_and_clock_serialization_is_what_rclpy_makes():
             [speed],
             [],
         )
-        ref = JointState(name=["shaft"], position=[angle], velocity=[speed])
-        ref.header.stamp = Time(sec=stamp // 10**9, nanosec=stamp % 10**9)
-        assert len(ours) == len(serialize_message(ref))
+        r = store.deserialize_cdr(ours, "sensor_msgs/msg/JointState")
+        assert (
+            list(r.name) == ["shaft"]
+            and list(r.position) == [angle]
+            and list(r.velocity) == [speed]
+        )
         c = deserialize_message(serialize_clock(stamp), Clock)
         assert c.clock.sec * 10**9 + c.clock.nanosec == stamp
+        rc_ = store.deserialize_cdr(serialize_clock(stamp), "rosgraph_msgs/msg/Clock")
+        assert rc_.clock.sec * 10**9 + rc_.clock.nanosec == stamp

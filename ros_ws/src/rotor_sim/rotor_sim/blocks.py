@@ -176,8 +176,8 @@ def serialize_shaft(stamp_ns: int, angle: float, speed: float) -> bytes:
     sec, nsec = ns_to_stamp(stamp_ns)
     # stamp 0..8, frame_id "" (len 1 + NUL) 8..13, pad to 16, names: count 16..20, "shaft" len
     # 20..24, bytes 24..30, pad to 32, position count 32..36, pad to 40, value 40..48, velocity
-    # count 48..52, pad to 56, value 56..64, effort count 64..68, pad to 72 (Fast-CDR aligns an
-    # empty float64 sequence too, so the message has rclpy's own length)
+    # count 48..52, pad to 56, value 56..64, effort count 64..68; no trailing padding (what
+    # Fast DDS puts on the wire, and what rosbags' exact-size check accepts)
     return b"".join(
         (
             b"\x00\x01\x00\x00",
@@ -187,7 +187,7 @@ def serialize_shaft(stamp_ns: int, angle: float, speed: float) -> bytes:
             b"shaft\x00\x00\x00",
             struct.pack("<I4xd", 1, angle),
             struct.pack("<I4xd", 1, speed),
-            struct.pack("<I4x", 0),
+            struct.pack("<I", 0),
         )
     )
 

@@ -22,6 +22,11 @@ from ..bag_writer import default_bag_name
 DEFAULT_TOPICS = ["probes/*", "shaft", "analysis/*", "/clock", "/diagnostics"]
 #: Left out by default: the analyzer's spectra (~4 MB/s) are recomputable from the probe streams.
 DEFAULT_EXCLUDE = ["analysis/*/spectrum"]
+#: Topic discovery: every FAST_DISCOVERY_PERIOD s for the first FAST_DISCOVERY_CALLS looks (a rig
+#: starting: a topic found late loses its first messages), then every DISCOVERY_PERIOD s.
+FAST_DISCOVERY_PERIOD = 0.05
+FAST_DISCOVERY_CALLS = 200
+DISCOVERY_PERIOD = 0.5
 
 
 class RecorderNode(RotorSimNode):
@@ -101,12 +106,22 @@ class RecorderNode(RotorSimNode):
         # very recording it is meant to start (deadlock with a simulator that waits for
         # subscribers)
         wall = rc.steady_clock()
-        self.create_timer(0.5, self._discover, clock=wall)
+        # topics of a starting rig appear within the first seconds: look often then, rarely after
+        self._fast_discovery = FAST_DISCOVERY_CALLS
+        self._discovery = self.create_timer(FAST_DISCOVERY_PERIOD, self._discover, clock=wall)
         self.create_timer(1.0, self._flush, clock=wall)
         self._discover()
         self.get_logger().info(f"recording to {Path(out).resolve()} ({', '.join(self.patterns)})")
 
     def _discover(self) -> None:
+        if self._fast_discovery is not None:
+            self._fast_discovery -= 1
+            if self._fast_discovery <= 0:
+                self._fast_discovery = None
+                self.destroy_timer(self._discovery)
+                self._discovery = self.create_timer(
+                    DISCOVERY_PERIOD, self._discover, clock=rc.steady_clock()
+                )
         if self.writer.failed is not None:
             return
         for name, types in self.get_topic_names_and_types():
