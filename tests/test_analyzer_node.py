@@ -31,7 +31,18 @@ def test_live_analyzer_reports_oil_whirl_then_stale(ros_node):
             if s.name == "analyzer: journal" and s.hardware_id.startswith(ns)
         ]
 
-    an = NodeProcess("analyzer", "-p", "case:=2", "-p", "stale_timeout:=1.0", "-r", f"__ns:={ns}")
+    # spectra at every report (the default is one per second of signal), so a late match still sees some
+    an = NodeProcess(
+        "analyzer",
+        "-p",
+        "case:=2",
+        "-p",
+        "stale_timeout:=1.0",
+        "-p",
+        "spectrum_rate:=10.0",
+        "-r",
+        f"__ns:={ns}",
+    )
     sim = NodeProcess("simulator", "-p", "case:=2", "-p", "time_scale:=4.0", "-r", f"__ns:={ns}")
     try:
 
