@@ -943,6 +943,19 @@ def _check_footer_and_summary(mf: McapFile, mv) -> None:
 
 
 # -- cross-checks -----------------------------------------------------------------------------------
+def chunk_fields(c: "Chunk") -> dict:
+    """File offsets of a Chunk record's fields (spec: Chunk (op=0x06)), for tests that edit them."""
+    base = c.offset + 9  # opcode (1) and record length (8)
+    return {
+        "start": base,
+        "end": base + 8,
+        "usize": base + 16,
+        "crc": base + 24,
+        "records_len": base + 32 + len(c.compression),
+        "records": base + 40 + len(c.compression),
+    }
+
+
 def verify_file(path_or_file) -> list[str]:
     """Every problem of one MCAP file, each as ``"<file name>: <problem>"``."""
     mf = (

@@ -22,16 +22,6 @@ from rotor_sim import bag
 from test_bag import write_bag
 
 
-def chunk_fields(c) -> dict:
-    """Byte offsets of a chunk's fields (spec: Chunk: start, end, uncompressed_size, crc, compression, records)."""
-    base = c.offset + 9  # opcode (1) and record length (8)
-    return {
-        "usize": base + 16,
-        "records_len": base + 32 + len(c.compression),
-        "records": c.records_offset,
-    }
-
-
 def one_file(d):
     (f,) = sorted(d.glob("*.mcap"))
     return f
@@ -66,7 +56,7 @@ def test_empty_last_chunk_is_reported_as_indexed_but_missing(tmp_path, compressi
     empty = {"zstd": zstandard.compress(b""), "lz4": lz4.frame.compress(b""), "none": b""}[
         compression
     ]
-    f = chunk_fields(last)
+    f = mb.chunk_fields(last)
     buf = bytearray(p.read_bytes())
     struct.pack_into("<QI", buf, f["usize"], 0, 0)
     struct.pack_into("<Q", buf, f["records_len"], len(empty))

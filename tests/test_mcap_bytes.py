@@ -143,19 +143,6 @@ def fix_summary_crc(path: Path) -> None:
     path.write_bytes(bytes(buf))
 
 
-def chunk_fields(c) -> dict:
-    """File offsets of a Chunk record's fields (spec: Chunk (op=0x06))."""
-    base = c.offset + 9
-    return {
-        "start": base,
-        "end": base + 8,
-        "usize": base + 16,
-        "crc": base + 24,
-        "records_len": base + 32 + len(c.compression),
-        "records": base + 40 + len(c.compression),
-    }
-
-
 def has(problems: list[str], pattern: str) -> bool:
     return any(re.search(pattern, p) for p in problems)
 
@@ -294,7 +281,7 @@ def test_empty_last_chunk_from_writer_is_caught(tmp_path, monkeypatch, compressi
         last.index_message_count > 0 and mf.errors == []
     )  # structurally sound: only the meaning is wrong
     if compression == "zstd":
-        assert Path(tmp_path / "bag" / fname).read_bytes()[chunk_fields(last)["records"] :][
+        assert Path(tmp_path / "bag" / fname).read_bytes()[mb.chunk_fields(last)["records"] :][
             : last.compressed_size
         ] == zstandard.compress(b"")
     problems = mb.verify_bag(tmp_path / "bag")
@@ -325,7 +312,7 @@ def test_last_chunk_payload_replaced_by_empty_frame_is_caught(tmp_path, compress
     empty = {"zstd": zstandard.compress(b""), "lz4": lz4.frame.compress(b""), "none": b""}[
         compression
     ]
-    f = chunk_fields(last)
+    f = mb.chunk_fields(last)
     buf = bytearray(p.read_bytes())
     struct.pack_into("<QI", buf, f["usize"], 0, 0)
     struct.pack_into("<Q", buf, f["records_len"], len(empty))
@@ -496,7 +483,7 @@ def test_chunk_times_and_chunk_index(tmp_path):
     p = tmp_path / "bag" / truth["files"][0][0]
     mf = mb.parse_file(p)
     c, ci = mf.chunks[1], mf.chunk_indexes[1]
-    patch(p, chunk_fields(c)["end"], "<Q", c.message_end_time - 1)
+    patch(p, mb.chunk_fields(c)["end"], "<Q", c.message_end_time - 1)
     problems = mb.verify_bag(tmp_path / "bag")
     assert has(
         problems,
@@ -506,7 +493,7 @@ def test_chunk_times_and_chunk_index(tmp_path):
     assert has(
         problems, rf"ChunkIndex at offset {ci.offset}: start/end time .* the Chunk record says"
     )
-    patch(p, chunk_fields(c)["end"], "<Q", c.message_end_time)
+    patch(p, mb.chunk_fields(c)["end"], "<Q", c.message_end_time)
     assert mb.verify_bag(tmp_path / "bag") == []
     patch(p, ci.offset + 9 + 16, "<Q", ci.chunk_start_offset + 1)  # chunk_start_offset
     fix_summary_crc(p)

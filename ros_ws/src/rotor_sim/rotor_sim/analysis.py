@@ -23,7 +23,7 @@ from .blocks import ProbeBlock
 from .continuity import StreamContinuity, Verdict
 from .errors import ParameterError
 from .probe import probes_to_xy
-from .spectrum import FullSpectrum, full_spectrum, hann, interpolate_peak
+from .spectrum import FullSpectrum, KeyphasorProjection, full_spectrum, interpolate_peak
 
 log = logging.getLogger(__name__)
 
@@ -228,27 +228,15 @@ def window_features(
         speed = float((unwrapped[-1] - unwrapped[0]) / (t[-1] - t[0]) / (2 * math.pi))
     else:
         speed = running_speed(t, phase)
-    c1 = np.exp(-1j * phase) if carrier is None else carrier
-    # The keyphasor vectors (synchronous_vector's Hann-weighted projection) of every signal share
-    # the weighted carriers: sum(w (s - mean s) c) = dot(s, w c) - mean(s) sum(w c).
-    w = hann(len(x))
-    sw = float(w.sum())
-    wc1 = w * c1
-    wc2 = wc1 * c1
-    s1, s2 = complex(wc1.sum()), complex(wc2.sum())
+    kp = KeyphasorProjection(np.exp(-1j * phase) if carrier is None else carrier)
     mean_x, mean_y = float(x.mean()), float(y.mean())
-
-    def vector(sig: np.ndarray, mean: float, wc: np.ndarray, swc: complex) -> complex:
-        return complex(2.0 * (np.dot(sig, wc) - mean * swc) / sw)
-
-    v1x, v1y = vector(x, mean_x, wc1, s1), vector(y, mean_y, wc1, s1)
-    v2x, v2y = vector(x, mean_x, wc2, s2), vector(y, mean_y, wc2, s2)
+    v1x, v1y = kp.vector(x, 1, mean=mean_x), kp.vector(y, 1, mean=mean_y)
+    v2x, v2y = kp.vector(x, 2, mean=mean_x), kp.vector(y, 2, mean=mean_y)
     # forward/backward 1X from the horizontal/vertical orbit z = hx + i hy
     mx, my = float(hx.mean()), float(hy.mean())
     z = hx + 1j * hy
-    zm = complex(mx, my)
-    fwd1 = abs((np.dot(z, wc1) - zm * s1) / sw)
-    bwd1 = abs((np.dot(z, np.conj(wc1)) - zm * s1.conjugate()) / sw)
+    fwd1 = abs(kp.vector(z, 1, real=False, mean=complex(mx, my)))
+    bwd1 = abs(kp.vector(z, -1, real=False, mean=complex(mx, my)))
     ecc = math.hypot(mx, my) / cfg.clearance if cfg.clearance else float("nan")
     ecc_max = (
         math.sqrt(float(np.max(hx * hx + hy * hy))) / cfg.clearance

@@ -9,6 +9,7 @@ is bounded by one chunk, not by the bag.
 
 from __future__ import annotations
 
+import itertools
 import os
 from pathlib import Path
 
@@ -96,7 +97,7 @@ def repair(
         problems = "; ".join(reader.integrity.all_problems()) or "it is empty"
         raise BagError(f"{path}: no readable message to repair ({problems}); nothing written")
     with BagWriter(out, compression) as w:
-        for m in _chain(first, messages):
+        for m in itertools.chain((first,), messages):
             if m.topic not in w.topics:
                 w.add_topic(TopicInfo(m.topic, m.type, m.qos, m.schema))
             w.write(m.topic, m.data, m.log_time, m.publish_time)
@@ -106,11 +107,6 @@ def repair(
         "topics": dict(w.counts),
         "source_problems": reader.integrity.all_problems(),
     }
-
-
-def _chain(first: BagMessage, rest):
-    yield first
-    yield from rest
 
 
 def default_repair_path(src: Path) -> Path:

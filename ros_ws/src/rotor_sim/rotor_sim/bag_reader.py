@@ -35,7 +35,6 @@ from mcap.records import (
     Footer,
     Message,
     MessageIndex,
-    Metadata,
     Schema,
     Statistics,
 )
@@ -312,8 +311,7 @@ def read_file(
             )
             return
         fh.seek(0)
-        schemas: dict[int, Schema] = {}
-        schema_text: dict[int, str] = {}
+        schemas: dict[int, tuple[str, str]] = {}  # id -> (type name, ros2msg text)
         channels: dict[int, Channel] = {}
         qos_of: dict[int, tuple] = {}
         tally: _ChunkTally | None = None
@@ -359,7 +357,7 @@ def read_file(
             for r in inner:
                 if isinstance(r, Message):
                     ch = channels.get(r.channel_id)
-                    if tally is not None and isinstance(rec, Chunk):
+                    if isinstance(rec, Chunk):  # a chunk always has its tally
                         tally.found[r.channel_id] = tally.found.get(r.channel_id, 0) + 1
                     if ch is None:
                         rep.note(f"message on unknown channel {r.channel_id} skipped")
@@ -369,20 +367,19 @@ def read_file(
                     rep.start = r.log_time if rep.start is None else min(rep.start, r.log_time)
                     rep.end = r.log_time if rep.end is None else max(rep.end, r.log_time)
                     if topics is None or ch.topic in topics:
-                        sc = schemas.get(ch.schema_id)
+                        name, text = schemas.get(ch.schema_id, ("", ""))
                         yield BagMessage(
                             ch.topic,
-                            sc.name if sc else "",
+                            name,
                             r.log_time,
                             r.publish_time,
                             r.data,
                             qos_of[ch.id],
                             r.sequence,
-                            schema_text.get(ch.schema_id, ""),
+                            text,
                         )
                 elif isinstance(r, Schema):
-                    schemas[r.id] = r
-                    schema_text[r.id] = r.data.decode("utf-8", "replace")
+                    schemas[r.id] = (r.name, r.data.decode("utf-8", "replace"))
                 elif isinstance(r, Channel):
                     channels[r.id] = r
                     qos_of[r.id] = tuple(parse_qos(r.metadata.get("offered_qos_profiles", "")))
@@ -390,8 +387,6 @@ def read_file(
                     rep.statistics = r.message_count
                 elif isinstance(r, Footer):
                     rep.complete = True
-                elif isinstance(r, Metadata):
-                    pass
         if tally is not None:
             tally.settle(rep)
         if rep.missing and not any("indexed but missing" in p for p in rep.problems):

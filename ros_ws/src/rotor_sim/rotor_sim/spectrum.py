@@ -136,22 +136,44 @@ def full_spectrum(x: np.ndarray, y: np.ndarray, sample_rate: float) -> FullSpect
     return FullSpectrum(freq, fwd, bwd, xs, ys)
 
 
-def synchronous_vector(
-    signal: np.ndarray,
-    phase: np.ndarray,
-    order: int,
-    real: bool = True,
-    carrier: np.ndarray | None = None,
-) -> complex:
-    """Order-``order`` vector of ``signal`` referenced to the keyphasor ``phase`` (rad).
+class KeyphasorProjection:
+    """Order vectors of signals referenced to the keyphasor: Hann-weighted projections.
 
-    For a real ``A cos(order * phase - beta)`` it returns ``A exp(-i beta)``;
-    for complex ``r exp(i order phase)`` (with ``real=False``) it returns ``r``.
-    Hann-weighted, so it tracks the shaft even when the speed varies.
-    ``carrier`` may pass a precomputed ``exp(-i order phase)``.
+    For a real ``A cos(order * phase - beta)`` :meth:`vector` returns ``A exp(-i beta)``; for a
+    complex ``r exp(i order phase)`` (``real=False``) it returns ``r``; a negative order projects
+    on the backward direction.  Hann-weighted, so it tracks the shaft when the speed varies.
+    Several signals of one window share the weighted carriers ``w exp(-i order phase)``, using
+    ``sum(w (s - mean s) c) = dot(s, w c) - mean(s) sum(w c)``.
+
+    Parameters
+    ----------
+    carrier : ndarray of complex
+        ``exp(-i phase)`` of the window's keyphasor phase (rad).
     """
-    n = len(signal)
-    w = hann(n)
-    c = np.exp(-1j * order * phase) if carrier is None else carrier
-    v = np.dot(w * (signal - signal.mean()), c) / w.sum()
-    return complex(2.0 * v if real else v)
+
+    def __init__(self, carrier: np.ndarray) -> None:
+        w = hann(len(carrier))
+        self._carrier = carrier
+        self._sw = float(w.sum())
+        self._wc = {1: w * carrier}
+        self._swc: dict[int, complex] = {}
+
+    def _weighted(self, order: int) -> tuple[np.ndarray, complex]:
+        if order < 0:
+            wc, swc = self._weighted(-order)
+            return np.conj(wc), swc.conjugate()
+        while order not in self._wc:
+            top = max(self._wc)
+            self._wc[top + 1] = self._wc[top] * self._carrier
+        if order not in self._swc:
+            self._swc[order] = complex(self._wc[order].sum())
+        return self._wc[order], self._swc[order]
+
+    def vector(
+        self, signal: np.ndarray, order: int = 1, real: bool = True, mean: complex | None = None
+    ) -> complex:
+        """The order-``order`` vector of ``signal`` (in its unit); ``mean`` may pass its mean."""
+        wc, swc = self._weighted(order)
+        m = signal.mean() if mean is None else mean
+        v = (np.dot(signal, wc) - m * swc) / self._sw
+        return complex(2.0 * v if real else v)
