@@ -29,18 +29,15 @@ from pathlib import Path
 from typing import Any, Sequence
 
 import yaml
-from mcap.writer import CompressionType, Writer
 
 from . import __version__, msgdefs
 from .bag_reader import BagError, BagReader, TopicInfo
+from .mcap_writer import McapWriter
 
 log = logging.getLogger(__name__)
 
-COMPRESSION = {
-    "zstd": CompressionType.ZSTD,
-    "lz4": CompressionType.LZ4,
-    "none": CompressionType.NONE,
-}
+#: Chunk compression: our name -> the MCAP chunk's compression field.
+COMPRESSION = {"zstd": "zstd", "lz4": "lz4", "none": ""}
 ROS_DISTRO = "jazzy"
 METADATA_VERSION = 9
 #: An infinite QoS duration as rosbag2 Jazzy writes it (RMW_DURATION_INFINITE of rmw/types.h).
@@ -141,7 +138,7 @@ class BagWriter:
         self.topics: dict[str, TopicInfo] = {}
         self.counts: dict[str, int] = {}
         self.files: list[_FileStats] = []
-        self._writer: Writer | None = None
+        self._writer: McapWriter | None = None
         self._fh: io.BufferedWriter | None = None
         self._channels: dict[str, int] = {}
         self.failed: BagError | None = None
@@ -172,10 +169,10 @@ class BagWriter:
             self._fh = open(path, "xb")
         except OSError as exc:
             raise BagError(f"cannot create {path}: {exc.strerror}") from None
-        self._writer = Writer(
+        self._writer = McapWriter(
             self._fh, chunk_size=self.chunk_size, compression=COMPRESSION[self.compression]
         )
-        self._writer.start(profile="ros2", library=f"rotor_sim {__version__} (mcap python)")
+        self._writer.start(profile="ros2", library=f"rotor_sim {__version__}")
         self._channels = {}
         self._schemas: dict[str, int] = {}
         self.files.append(_FileStats(path))
@@ -252,22 +249,25 @@ class BagWriter:
             self._guard(self._finish_file)
             self._guard(self._open_file)
             f = self.files[-1]
-        ch = self._channels[topic]
         # sequence 0, as rosbag2 Jazzy's mcap plugin writes (the publisher's own counter is not
-        # kept there)
-        self._guard(
-            lambda: self._writer.add_message(
-                ch,
-                log_time=log_time,
-                data=data,
-                publish_time=publish_time if publish_time is not None else log_time,
-                sequence=0,
+        # kept there); inline rather than through _guard: this is the per-message hot path
+        try:
+            self._writer.add_message(
+                self._channels[topic],
+                log_time,
+                data,
+                publish_time if publish_time is not None else log_time,
             )
-        )
+        except OSError as exc:
+            self._guard_failed(exc)
         f.count += 1
         f.topic_counts[topic] = f.topic_counts.get(topic, 0) + 1
-        f.start = log_time if f.start is None else min(f.start, log_time)
-        f.end = log_time if f.end is None else max(f.end, log_time)
+        if f.start is None:
+            f.start = f.end = log_time
+        elif log_time < f.start:
+            f.start = log_time
+        elif log_time > f.end:
+            f.end = log_time
         self.counts[topic] += 1
 
     def flush(self) -> None:
@@ -279,17 +279,21 @@ class BagWriter:
         try:
             action()
         except OSError as exc:
-            what = (
-                "disk full"
-                if exc.errno in (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
-                else exc.strerror
-            )
-            self.failed = BagError(
-                f"cannot write {self.files[-1].path}: {what}; recording stopped. The bag keeps "
-                "every message up to the last completed chunk: run 'python -m rotor_sim bag "
-                f"repair {self.directory}'"
-            )
-            raise self.failed from None
+            self._guard_failed(exc)
+
+    def _guard_failed(self, exc: OSError) -> None:
+        """Record a failed write as :attr:`failed` and raise it (as a :class:`BagError`)."""
+        what = (
+            "disk full"
+            if exc.errno in (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
+            else exc.strerror
+        )
+        self.failed = BagError(
+            f"cannot write {self.files[-1].path}: {what}; recording stopped. The bag keeps "
+            "every message up to the last completed chunk: run 'python -m rotor_sim bag "
+            f"repair {self.directory}'"
+        )
+        raise self.failed from None
 
     def close(self) -> Path:
         """Finish the files and write ``metadata.yaml``; idempotent.

@@ -118,13 +118,27 @@ class ProbePair:
 
     def __init__(self, config: ProbeConfig, stream: int = 0) -> None:
         config.validate()
-        self.config = config
         self._rng = np.random.default_rng(np.random.SeedSequence(config.seed, spawn_key=(stream,)))
+        self.set_config(config)
 
     def set_config(self, config: ProbeConfig) -> None:
         """Change settings at run time (the noise stream continues)."""
         config.validate()
         self.config = config
+        ax, ay = axis(config.x_angle)
+        bx, by = axis(config.y_angle)
+        # the kernel's geometry arguments, worked out once per setting rather than per block
+        self._geometry = (
+            ax,
+            ay,
+            bx,
+            by,
+            config.gap_offset,
+            config.runout,
+            math.radians(config.runout_phase),
+            math.atan2(ax, -ay),
+            math.atan2(bx, -by),
+        )
 
     def read(
         self, x: np.ndarray, y: np.ndarray, theta: np.ndarray
@@ -160,33 +174,14 @@ class ProbePair:
             False if any value written is not finite (the caller must not send it).
         """
         c = self.config
-        n = np.shape(x)[0]
-        ax, ay = axis(c.x_angle)
-        bx, by = axis(c.y_angle)
         if c.noise_rms:
             # drawn X first, then Y, one block at a time: the same stream as ever
+            n = np.shape(x)[0]
             noise_x = self._rng.normal(0.0, c.noise_rms, size=n)
             noise_y = self._rng.normal(0.0, c.noise_rms, size=n)
         else:
             noise_x = noise_y = _NO_NOISE
-        return _probe_points(
-            x,
-            y,
-            theta,
-            t,
-            ax,
-            ay,
-            bx,
-            by,
-            c.gap_offset,
-            c.runout,
-            math.radians(c.runout_phase),
-            math.atan2(ax, -ay),
-            math.atan2(bx, -by),
-            noise_x,
-            noise_y,
-            out,
-        )
+        return _probe_points(x, y, theta, t, *self._geometry, noise_x, noise_y, out)
 
     def to_model_axes(self, px: np.ndarray, py: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Invert the ideal probe geometry: readings back to model x, y (m)."""
@@ -195,6 +190,13 @@ class ProbePair:
 
 _NO_NOISE = np.empty(0)
 _TWO_PI = 2.0 * math.pi
+# 2 pi split into its top 26 significant bits and the rest (Cody-Waite): for a whole k below
+# 2**26, k * _TWO_PI_HI and k * _TWO_PI_LO are exact products, theta - k * _TWO_PI_HI is exact,
+# and so is the last subtraction, whose exact result fmod's remainder always is.
+_M, _E = math.frexp(_TWO_PI)
+_TWO_PI_HI = math.ldexp(math.floor(math.ldexp(_M, 26)), _E - 26)
+_TWO_PI_LO = _TWO_PI - _TWO_PI_HI
+_EXACT_TURNS = float(1 << 26)
 
 
 @njit(cache=True)
@@ -202,8 +204,21 @@ def wrap_phase(theta):
     """Shaft angle since the once-per-revolution mark, in [0, 2 pi) (``theta`` in rad).
 
     The one rule for the keyphasor phase: the blocks' ``phase`` column and the shaft message.
+    Bit for bit ``theta % (2 pi)`` (tested), without the floating remainder instruction, which
+    costs a quarter of the simulator's probe pass.
     """
-    ph = theta % _TWO_PI
+    k = math.floor(theta / _TWO_PI)
+    if 0.0 <= theta and k < _EXACT_TURNS:
+        ph = (theta - k * _TWO_PI_HI) - k * _TWO_PI_LO
+        # the quotient's rounding can leave the remainder one turn out of range: redo with k -+ 1
+        if ph < 0.0:
+            k -= 1.0
+            ph = (theta - k * _TWO_PI_HI) - k * _TWO_PI_LO
+        elif ph >= _TWO_PI:
+            k += 1.0
+            ph = (theta - k * _TWO_PI_HI) - k * _TWO_PI_LO
+    else:  # a negative angle (a few ulps below 0 at most) or beyond 67 million turns
+        ph = theta % _TWO_PI
     if ph >= _TWO_PI:  # a tiny negative theta rounds up to 2 pi
         ph = 0.0
     return ph

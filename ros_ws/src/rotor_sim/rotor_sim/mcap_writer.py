@@ -1,0 +1,294 @@
+"""A chunked MCAP writer with a cheap message path (no rclpy).
+
+:class:`McapWriter` writes the bytes ``mcap.writer.Writer`` (mcap 1.6.0, pinned) writes with
+its defaults -- chunks with every message index, chunk CRCs, statistics, repeated schemas and
+channels, chunk and metadata indexes, summary offsets, a summary CRC, no data-section CRC --
+for the calls :class:`rotor_sim.bag_writer.BagWriter` makes (``tests/test_mcap_writer.py``
+compares the two byte for byte).  The reason it exists: the library builds a ``Message``
+object and a dozen small writes per message, about 25 us each on this machine, which was a
+quarter of the time of an offline corpus bag; here a message is one ``struct.pack`` and two
+appends.  Every record other than a message is encoded by the library's own record classes,
+so the format knowledge stays there.
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+from typing import BinaryIO
+
+import lz4.frame
+import zstandard
+from mcap.data_stream import RecordBuilder
+from mcap.opcode import Opcode
+from mcap.records import (
+    Channel,
+    ChunkIndex,
+    DataEnd,
+    Footer,
+    Header,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+    SummaryOffset,
+)
+from mcap.writer import MCAP0_MAGIC
+
+from .errors import RotorSimError
+
+#: Chunk compressions by their MCAP name ("" = none).
+COMPRESSORS = {"zstd": zstandard.compress, "lz4": lz4.frame.compress, "": None}
+#: opcode, record length, channel id, sequence, log time, publish time (the Message record).
+_MESSAGE_HEAD = struct.Struct("<BQHIQQ")
+_MESSAGE_FIXED = _MESSAGE_HEAD.size - 9  # record length without the data
+#: opcode, record length, start time, end time, uncompressed size, CRC, compression length.
+_CHUNK_HEAD = struct.Struct("<BQQQQII")
+_CHUNK_FIXED = _CHUNK_HEAD.size - 9 + 8  # record length without compression name and data
+#: opcode, record length, channel id, records length (the MessageIndex record before its pairs).
+_INDEX_HEAD = struct.Struct("<BQHI")
+
+
+class McapWriterError(RotorSimError):
+    """The writer was used out of order (e.g. a message after :meth:`McapWriter.finish`)."""
+
+
+class McapWriter:
+    """Writes one MCAP file to ``stream`` (not closed by :meth:`finish`).
+
+    Parameters
+    ----------
+    stream : binary file
+        Open for writing, positioned at the start of the file.
+    chunk_size : int
+        A chunk is finished once its uncompressed records exceed this many bytes.
+    compression : {"zstd", "lz4", ""}
+        Chunk compression.
+    """
+
+    def __init__(self, stream: BinaryIO, chunk_size: int = 1 << 20, compression: str = "zstd"):
+        if compression not in COMPRESSORS:
+            raise McapWriterError(
+                f"unknown chunk compression {compression!r}; allowed: zstd, lz4, ''"
+            )
+        self._stream = stream
+        self._chunk_size = int(chunk_size)
+        self._compression = compression
+        self._schemas: list[Schema] = []
+        self._channels: list[Channel] = []
+        self._chunk_indexes: list[ChunkIndex] = []
+        self._metadata_indexes: list[MetadataIndex] = []
+        self._chunk = bytearray()
+        # per channel, in order of first message in the chunk: [log_time, offset, ...]
+        self._index: dict[int, list[int]] = {}
+        self._chunk_messages = 0
+        self._chunk_start = 0
+        self._chunk_end = 0
+        self._message_count = 0
+        self._start_time = 0
+        self._end_time = 0
+        self._channel_counts: dict[int, int] = {}
+        self._chunk_count = 0
+        self._finished = False
+
+    # -- records other than messages -------------------------------------------------------
+    def _write(self, record) -> None:
+        rb = RecordBuilder()
+        record.write(rb)
+        self._stream.write(rb.end())
+
+    def _into_chunk(self, record) -> None:
+        rb = RecordBuilder()
+        record.write(rb)
+        self._chunk += rb.end()
+        self._maybe_finish_chunk()
+
+    def start(self, profile: str = "", library: str = "") -> None:
+        """Write the magic and the header."""
+        self._stream.write(MCAP0_MAGIC)
+        self._write(Header(profile=profile, library=library))
+
+    def register_schema(self, name: str, encoding: str, data: bytes) -> int:
+        """Add a schema (into the current chunk, and the summary); returns its id (1, 2, ...)."""
+        schema = Schema(id=len(self._schemas) + 1, name=name, encoding=encoding, data=data)
+        self._schemas.append(schema)
+        self._into_chunk(schema)
+        return schema.id
+
+    def register_channel(
+        self, topic: str, message_encoding: str, schema_id: int, metadata: dict[str, str]
+    ) -> int:
+        """Add a channel (into the current chunk, and the summary); returns its id (1, 2, ...)."""
+        channel = Channel(
+            id=len(self._channels) + 1,
+            topic=topic,
+            message_encoding=message_encoding,
+            schema_id=schema_id,
+            metadata=metadata,
+        )
+        self._channels.append(channel)
+        self._into_chunk(channel)
+        return channel.id
+
+    def add_metadata(self, name: str, data: dict[str, str]) -> None:
+        """Write a Metadata record (outside chunks) and index it."""
+        offset = self._stream.tell()
+        rb = RecordBuilder()
+        Metadata(name=name, metadata=data).write(rb)
+        raw = rb.end()
+        self._stream.write(raw)
+        self._metadata_indexes.append(MetadataIndex(offset=offset, length=len(raw), name=name))
+
+    # -- the hot path ----------------------------------------------------------------------
+    def add_message(
+        self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0
+    ) -> None:
+        """Append one message (times in ns) to the current chunk."""
+        if self._finished:
+            raise McapWriterError("add_message after finish")
+        chunk = self._chunk
+        index = self._index.get(channel_id)
+        if index is None:
+            index = self._index[channel_id] = []
+        index += (log_time, len(chunk))
+        length = _MESSAGE_FIXED + len(data)
+        chunk += _MESSAGE_HEAD.pack(
+            Opcode.MESSAGE, length, channel_id, sequence, log_time, publish_time
+        )
+        chunk += data
+        if self._chunk_messages:
+            if log_time < self._chunk_start:
+                self._chunk_start = log_time
+            if log_time > self._chunk_end:
+                self._chunk_end = log_time
+        else:
+            self._chunk_start = log_time
+            self._chunk_end = max(0, log_time)
+        self._chunk_messages += 1
+        if self._message_count:
+            if log_time < self._start_time:
+                self._start_time = log_time
+        else:
+            self._start_time = log_time
+        if log_time > self._end_time:
+            self._end_time = log_time
+        self._message_count += 1
+        counts = self._channel_counts
+        counts[channel_id] = counts.get(channel_id, 0) + 1
+        if len(chunk) > self._chunk_size:
+            self._finish_chunk()
+
+    # -- chunks and the summary ------------------------------------------------------------
+    def _maybe_finish_chunk(self) -> None:
+        if len(self._chunk) > self._chunk_size:
+            self._finish_chunk()
+
+    def _finish_chunk(self) -> None:
+        if self._chunk_messages == 0:
+            return  # schemas and channels stay for the next chunk, as the library does
+        self._chunk_count += 1
+        data = self._chunk
+        compress = COMPRESSORS[self._compression]
+        compressed = compress(data) if compress is not None else data
+        # The Chunk record (as mcap.records.Chunk writes it), its header packed here so that the
+        # chunk's megabyte goes to the file without the three copies a RecordBuilder makes.
+        name = self._compression.encode()
+        head = (
+            _CHUNK_HEAD.pack(
+                Opcode.CHUNK,
+                _CHUNK_FIXED + len(name) + len(compressed),
+                self._chunk_start,
+                self._chunk_end,
+                len(data),
+                zlib.crc32(data),
+                len(name),
+            )
+            + name
+            + struct.pack("<Q", len(compressed))
+        )
+        start = self._stream.tell()
+        self._stream.write(head)
+        self._stream.write(compressed)
+        index_start = start + len(head) + len(compressed)
+        offsets = {}
+        parts = []
+        at = index_start
+        for channel_id, flat in self._index.items():
+            offsets[channel_id] = at
+            n = len(flat)
+            parts.append(_INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, 6 + 8 * n, channel_id, 8 * n))
+            parts.append(struct.pack(f"<{n}Q", *flat))
+            at += _INDEX_HEAD.size + 8 * n
+        indexes = b"".join(parts)
+        self._stream.write(indexes)
+        self._chunk_indexes.append(
+            ChunkIndex(
+                message_start_time=self._chunk_start,
+                message_end_time=self._chunk_end,
+                chunk_start_offset=start,
+                chunk_length=len(head) + len(compressed),
+                message_index_offsets=offsets,
+                message_index_length=len(indexes),
+                compression=self._compression,
+                compressed_size=len(compressed),
+                uncompressed_size=len(data),
+            )
+        )
+        self._chunk = bytearray()
+        self._index = {}
+        self._chunk_messages = 0
+        self._chunk_start = self._chunk_end = 0
+
+    def finish(self) -> None:
+        """Finish the open chunk, then write the data end, the summary and the footer."""
+        if self._finished:
+            return
+        self._finish_chunk()
+        self._finished = True
+        self._write(DataEnd(data_section_crc=0))
+        summary_start = self._stream.tell()
+        rb = RecordBuilder()
+        offsets = []
+
+        def group(opcode: Opcode, records) -> None:
+            begin = rb.count
+            for r in records:
+                r.write(rb)
+            offsets.append(
+                SummaryOffset(
+                    group_opcode=opcode,
+                    group_start=summary_start + begin,
+                    group_length=rb.count - begin,
+                )
+            )
+
+        stats = Statistics(
+            message_count=self._message_count,
+            schema_count=len(self._schemas),
+            channel_count=len(self._channels),
+            attachment_count=0,
+            metadata_count=len(self._metadata_indexes),
+            chunk_count=self._chunk_count,
+            message_start_time=self._start_time,
+            message_end_time=self._end_time,
+            channel_message_counts=dict(self._channel_counts),
+        )
+        group(Opcode.SCHEMA, self._schemas)
+        group(Opcode.CHANNEL, self._channels)
+        group(Opcode.STATISTICS, [stats])
+        group(Opcode.CHUNK_INDEX, self._chunk_indexes)
+        group(Opcode.ATTACHMENT_INDEX, [])
+        group(Opcode.METADATA_INDEX, self._metadata_indexes)
+        offset_start = summary_start + rb.count
+        for o in offsets:
+            o.write(rb)
+        summary = rb.end()
+        crc = zlib.crc32(
+            struct.pack("<BQQQ", Opcode.FOOTER, 20, summary_start, offset_start),
+            zlib.crc32(summary),
+        )
+        self._stream.write(summary)
+        self._write(
+            Footer(summary_start=summary_start, summary_offset_start=offset_start, summary_crc=crc)
+        )
+        self._stream.write(MCAP0_MAGIC)
