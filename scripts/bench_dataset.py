@@ -46,12 +46,16 @@ def config(sc) -> SimulatorConfig:
 def median_time(fn, repeats: int) -> float:
     """Median CPU time of this process over ``repeats`` calls, s (one core; other load on a
     shared machine changes it less than wall time)."""
-    fn()  # warm: numba's compiled code loaded, caches filled
+    cleanup = fn()  # warm: numba's compiled code loaded, caches filled
+    if callable(cleanup):
+        cleanup()
     times = []
     for _ in range(repeats):
         t = time.process_time()
-        fn()
+        cleanup = fn()
         times.append(time.process_time() - t)
+        if callable(cleanup):  # deleting the output is not part of making it
+            cleanup()
     return statistics.median(times)
 
 
@@ -65,12 +69,15 @@ def stream_only(cfg: SimulatorConfig, messages: bool) -> None:
                 wire_form(data)
 
 
-def bag_once(cfg: SimulatorConfig, compression: str) -> None:
+def bag_once(cfg: SimulatorConfig, compression: str):
+    """Write the bag; returns the function that deletes it."""
     d = tempfile.mkdtemp(prefix="bench_dataset-")
     try:
         write_bag(cfg, Path(d) / "bag", compression=compression, chunk_size=dataset.CHUNK_SIZE)
-    finally:
+    except BaseException:
         shutil.rmtree(d)
+        raise
+    return lambda: shutil.rmtree(d)
 
 
 def synthesis(repeats: int) -> dict:
@@ -105,8 +112,10 @@ def item_speed(repeats: int) -> float:
         d = tempfile.mkdtemp(prefix="bench_dataset-")
         try:
             dataset.make_item(task, d)
-        finally:
+        except BaseException:
             shutil.rmtree(d)
+            raise
+        return lambda: shutil.rmtree(d)
 
     return task.duration / median_time(once, repeats)
 

@@ -207,3 +207,23 @@ except BagError as e:
         if m.topic.endswith("disc")
     ]
     assert stamps == sorted(stamps)
+
+
+def test_metadata_yaml_text_is_pyyamls_safe_dump(tmp_path):
+    """bag_writer emits YAML with libyaml when it can: the text must be the pure-Python
+    ``yaml.safe_dump`` text (the form rosbag2 and every earlier bag of ours has)."""
+    import yaml
+
+    from rotor_sim.bag_reader import TopicInfo
+    from rotor_sim.bag_writer import BagWriter, dump_qos
+    from rotor_sim.rig_topics import TOPICS
+
+    with BagWriter(tmp_path / "b", "none") as w:
+        for t in TOPICS.values():
+            w.add_topic(TopicInfo("/" + t.name, t.type, (t.qos,)))
+        w.write("/probes/disc", b"\0\1\0\0abcd", 5, 5)
+    info = yaml.safe_load((tmp_path / "b" / "metadata.yaml").read_text())
+    assert (tmp_path / "b" / "metadata.yaml").read_text() == yaml.safe_dump(info, sort_keys=False)
+    for t in TOPICS.values():
+        want = yaml.safe_dump([dict(t.qos)], default_flow_style=False, sort_keys=False).strip()
+        assert dump_qos((t.qos,)) == want

@@ -65,11 +65,19 @@ def qos_dict(
     }
 
 
+#: libyaml's emitter when PyYAML has it (the same text as the pure-Python one for these plain
+#: maps and lists, tested; a fifth of the time, which a short corpus bag notices).
+_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
+
+def _dump_yaml(data, **options) -> str:
+    """``yaml.safe_dump(data, sort_keys=False, **options)``, with the fastest safe emitter."""
+    return yaml.dump(data, Dumper=_DUMPER, sort_keys=False, **options)
+
+
 def dump_qos(profiles: Sequence[dict]) -> str:
     """The channel-metadata form: the YAML sequence as one string (every rosbag2 mcap plugin)."""
-    return yaml.safe_dump(
-        [dict(p) for p in profiles], default_flow_style=False, sort_keys=False
-    ).strip()
+    return _dump_yaml([dict(p) for p in profiles], default_flow_style=False).strip()
 
 
 def _qos_sequence(profiles: Sequence[dict]) -> list[dict]:
@@ -207,8 +215,8 @@ class BagWriter:
         self._writer.add_metadata(
             "rosbag2",
             {
-                "serialized_metadata": yaml.safe_dump(
-                    self._bag_info([f])["rosbag2_bagfile_information"], sort_keys=False
+                "serialized_metadata": _dump_yaml(
+                    self._bag_info([f])["rosbag2_bagfile_information"]
                 ),
             },
         )
@@ -284,9 +292,7 @@ class BagWriter:
     def _guard_failed(self, exc: OSError) -> None:
         """Record a failed write as :attr:`failed` and raise it (as a :class:`BagError`)."""
         what = (
-            "disk full"
-            if exc.errno in (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
-            else exc.strerror
+            "disk full" if exc.errno in (errno.ENOSPC, errno.EFBIG, errno.EDQUOT) else exc.strerror
         )
         self.failed = BagError(
             f"cannot write {self.files[-1].path}: {what}; recording stopped. The bag keeps "
@@ -394,7 +400,7 @@ class BagWriter:
         tmp = self.directory / ".metadata.yaml.part"
         try:
             with open(tmp, "w", encoding="utf-8") as fh:
-                fh.write(yaml.safe_dump(self._bag_info(self.files), sort_keys=False))
+                fh.write(_dump_yaml(self._bag_info(self.files)))
                 fh.flush()
                 os.fsync(fh.fileno())
             os.replace(tmp, self.directory / "metadata.yaml")

@@ -37,6 +37,11 @@ from mcap.writer import MCAP0_MAGIC
 
 from .errors import RotorSimError
 
+try:  # ISA-L's CRC-32: the same checksum as zlib's, about 25 times as fast (pinned, optional)
+    from isal.isal_zlib import crc32 as _crc32
+except ImportError:  # pragma: no cover - a user's environment without it
+    _crc32 = zlib.crc32
+
 #: Chunk compressions by their MCAP name ("" = none).
 COMPRESSORS = {"zstd": zstandard.compress, "lz4": lz4.frame.compress, "": None}
 #: opcode, record length, channel id, sequence, log time, publish time (the Message record).
@@ -200,7 +205,7 @@ class McapWriter:
                 self._chunk_start,
                 self._chunk_end,
                 len(data),
-                zlib.crc32(data),
+                _crc32(data),
                 len(name),
             )
             + name

@@ -13,6 +13,7 @@ messages.  ``/diagnostics`` (a 1 Hz wall-clock status of the live node) is not p
 from __future__ import annotations
 
 import logging
+import math
 from pathlib import Path
 from typing import Callable
 
@@ -22,6 +23,9 @@ from .rig_topics import TOPICS, block_messages
 from .simulator_config import SimulatorConfig
 
 log = logging.getLogger(__name__)
+#: Blocks integrated per call (:meth:`RigStream.next_blocks`): 1 s of the default stream, so the
+#: per-call cost of the model is spread over 20 blocks; the bag is the same whatever it is.
+BATCH_BLOCKS = 20
 
 
 def topic_name(namespace: str, name: str) -> str:
@@ -82,17 +86,18 @@ def write_bag(
     with BagWriter(out, compression, chunk_size=chunk_size) as writer:
         for key, t in TOPICS.items():
             writer.add_topic(TopicInfo(names[key], t.type, (t.qos,)))
-        while stream.time_ns < end_ns:
-            block = stream.next_block()
-            if block is None:
+        while stream.time_ns < end_ns and error is None:
+            left = math.ceil((end_ns - stream.time_ns) / cfg.block_ns)
+            blocks = stream.next_blocks(min(BATCH_BLOCKS, max(1, left)))
+            if not blocks:
                 break
-            for key, data in block_messages(stream, block):
-                writer.write(names[key], wire_form(data), block.end_ns, block.end_ns)
+            for block in blocks:
+                for key, data in block_messages(stream, block):
+                    writer.write(names[key], wire_form(data), block.end_ns, block.end_ns)
+                if block.error is not None:
+                    error = block.error
             if progress is not None:
                 progress(min(1.0, stream.time_ns / end_ns))
-            if block.error is not None:
-                error = block.error
-                break
         counts = dict(writer.counts)
     if error is not None:
         if strict:

@@ -225,14 +225,72 @@ class RigStream:
         if n > 0:
             parts += self._advance(n * self.stride, edges)
         if len(parts) == 1:
-            t, state, theta = parts[0].t, parts[0].state, parts[0].theta
+            t, state, theta, omega = parts[0].t, parts[0].state, parts[0].theta, parts[0].omega
         else:
             t = np.concatenate([p.t for p in parts])
             state = np.concatenate([p.state for p in parts])
             theta = np.concatenate([p.theta for p in parts])
+            omega = np.concatenate([p.omega for p in parts])
         if t.size == 0:
             return None
-        omega_last = float(parts[-1].omega[-1]) if len(parts[-1]) else float(parts[0].omega[-1])
+        return self._block(t, state, theta, omega, edges, self.sim.error)
+
+    def next_blocks(self, count: int) -> list[RigBlock]:
+        """The next ``count`` blocks at once, or fewer; ``[]`` once the model has stopped.
+
+        The blocks :meth:`next_block` would give, bit for bit (tested), from one integration
+        call instead of ``count``: what an offline writer or a run at time_scale 0 wants.  A batch
+        stops before a scenario change, and none is made while the speed ramps (each block of a
+        ramp re-references the speed law), at the first block, or after a reset: those come one
+        at a time.
+        """
+        if self.sim.error is not None:
+            return []
+        edges = self.runner.apply_due(self.sim) if self.runner is not None else []
+        steps = self.samples_per_block * self.stride
+        if (
+            count > 1
+            and self.runner is not None
+            and (nxt := self.runner.next_change()) is not None
+        ):
+            count = min(count, (nxt - self.sim.step_index) // steps)
+        if count < 2 or edges or self._emit_initial or self.sim.ramping:
+            block = self.next_block()
+            if block is not None and edges:
+                block.edges[:0] = edges
+            return [] if block is None else [block]
+        s = self.sim.advance(count * steps, self.stride)
+        m = len(s)
+        n = self.samples_per_block
+        short = m % n != 0  # the journal reached the wall inside the last block
+        if self.runner is not None and (short or self.sim.error is None):
+            edges = self.runner.apply_due(self.sim)
+        blocks = []
+        for start in range(0, m, n):
+            stop = min(start + n, m)
+            last = stop == m
+            blocks.append(
+                self._block(
+                    s.t[start:stop],
+                    s.state[start:stop],
+                    s.theta[start:stop],
+                    s.omega[start:stop],
+                    edges if last else [],
+                    self.sim.error if last and short else None,
+                )
+            )
+        return blocks
+
+    def _block(
+        self,
+        t: np.ndarray,
+        state: np.ndarray,
+        theta: np.ndarray,
+        omega: np.ndarray,
+        edges: list[Edge],
+        error: SimulationError | None,
+    ) -> RigBlock:
+        """Probe readings, truth and stamps of the model samples of one block."""
         stamp_ns = self._offset_ns + self._ns(t[0])
         planes = {}
         for plane in PLANES:
@@ -240,18 +298,19 @@ class RigStream:
             pts = np.empty((t.size, 4))
             probe = self.probes[plane]
             finite = probe.read_points(state[:, cx], state[:, cy], theta, t, pts)
-            if self.sensor_faults.events and not self.sensor_faults.apply(
-                plane, pts, t, theta, probe.config, self.sample_period
-            ):
-                continue  # lost to a dropout: the stream shows a gap
-            if not (finite and np.isfinite(pts).all()):
+            if self.sensor_faults.events:
+                if not self.sensor_faults.apply(
+                    plane, pts, t, theta, probe.config, self.sample_period
+                ):
+                    continue  # lost to a dropout: the stream shows a gap
+                finite = finite and bool(np.isfinite(pts).all())  # re-checked after the faults
+            if not finite:
                 raise SimulationError(
                     self.sim.time, self.sim.eccentricity, f"non-finite {plane} probe reading"
                 )
             planes[plane] = ProbeBlock.from_points(stamp_ns, pts, plane)
         truth = None
         if self.truth is not None:
-            omega = parts[0].omega if len(parts) == 1 else np.concatenate([p.omega for p in parts])
             truth = self.truth.evaluate(t, state, theta, omega, self.sim.params, self.sim.packed)
         self.samples_emitted += t.size
         self.blocks_emitted += 1
@@ -264,13 +323,13 @@ class RigStream:
             theta=float(wrap_phase(float(theta[-1]))),
             eccentricity=math.hypot(xj, yj) / self.sim.params.clearance,
             attitude=math.atan2(xj, -yj),
-            omega=omega_last,
+            omega=float(omega[-1]),
             last_ns=stamp_ns + self._ns(t[-1] - t[0]),
             samples=int(t.size),
             truth=truth,
             edges=edges,
             active=self.runner.active(float(t[-1])) if self.runner is not None else [],
-            error=self.sim.error,
+            error=error,
         )
 
     def _advance(self, n_steps: int, edges: list[Edge]) -> list[Samples]:

@@ -29,6 +29,7 @@ import struct
 from typing import Iterable, Sequence
 
 import numpy as np
+from numba import njit
 
 from .blocks import ns_to_stamp
 from .scenario import Event
@@ -132,13 +133,27 @@ NUMBER_FORMAT = "%+.9e"
 _NUMBER_WIDTH = 16
 _SLOT = "\x01" * _NUMBER_WIDTH  # placeholder while a template is laid out
 _TEMPLATES: dict[tuple, bytes] = {}
+#: The encapsulation header (CDR little endian: bytes 00 01 00 00) and header.stamp (int32 s,
+#: uint32 ns).
+_STAMPED = struct.Struct("<IiI")
+_CDR_LE = 0x100
 _MAX_TEMPLATES = 256
+
+
+@njit(cache=True)
+def _printable(v):
+    """True if every value of ``v`` prints in NUMBER_FORMAT's fixed width (2-digit exponents)."""
+    for x in v:
+        a = abs(x)
+        if not (a < 1e99 and (a >= 1e-99 or x == 0.0)):  # NaN fails too
+            return False
+    return True
 
 
 def _fixed_width(v: np.ndarray) -> tuple:
     """``v`` within the range NUMBER_FORMAT prints in its fixed width (2-digit exponents)."""
-    a = np.abs(v)
-    if not (a.max() < 1e99 and ((a >= 1e-99) | (v == 0.0)).all()):
+    if not _printable(v):
+        a = np.abs(v)
         v = np.clip(np.where(a >= 1e-99, v, 0.0), -9.99e98, 9.99e98)  # NaN -> 0 too
     return tuple(v.tolist())
 
@@ -161,7 +176,9 @@ def truth_message(
         truth.regime,
         scenario,
         # everything _event_values writes: runs of one process may reuse event names
-        tuple((e.name, e.label, e.kind, e.size, e.start, ends.get(e.name, e.end)) for e in active),
+        tuple((e.name, e.label, e.kind, e.size, e.start, ends.get(e.name, e.end)) for e in active)
+        if active
+        else (),
         offset,
         hardware_id,
         truth.contact_force > 0,
@@ -173,11 +190,11 @@ def truth_message(
         template = _TEMPLATES[key] = _truth_template(
             truth.regime, scenario, active, ends, offset, hardware_id, truth.contact_force > 0
         )
-    head = (truth.speed, truth.eccentricity, truth.attitude, truth.contact_force)
-    numbers = np.concatenate((head, truth.values.ravel()))
+    numbers = np.empty(4 + truth.values.size)
+    numbers[:4] = (truth.speed, truth.eccentricity, truth.attitude, truth.contact_force)
+    numbers[4:] = truth.values.ravel()
     sec, nsec = ns_to_stamp(stamp_ns)
-    stamp = struct.pack("<iI", sec, nsec)
-    return b"\x00\x01\x00\x00" + stamp + template % _fixed_width(numbers)
+    return _STAMPED.pack(_CDR_LE, sec, nsec) + template % _fixed_width(numbers)
 
 
 def _truth_template(regime, scenario, active, ends, offset, hardware_id, contact) -> bytes:

@@ -54,6 +54,9 @@ STOP_ACK_TIMEOUT = 4.0
 #: At time_scale 0, work at most this long (s) per timer callback so services and parameters stay
 #: responsive.
 FAST_SLICE = 0.02
+#: Blocks integrated per model call at time_scale 0 or when catching up (RigStream.next_blocks:
+#: the same blocks, cheaper): 0.25 s of the default stream, a few ms of work.
+FAST_BATCH = 5
 
 
 class SimulatorNode(RotorSimNode):
@@ -246,13 +249,14 @@ class SimulatorNode(RotorSimNode):
             # DDS writer keeps PROBE_QOS.depth blocks for retransmission, and a
             # subscriber whose DDS reader keeps up (KEEP_ALL or a deep queue,
             # as the recorder uses) receives every block (see the benchmark).
-            while time.monotonic() - start < FAST_SLICE and self._step():
+            while time.monotonic() - start < FAST_SLICE and self._step(FAST_BATCH):
                 pass
             return
         target = self._sim0 + (start - self._wall0) * self._time_scale * 1e9
         budget = start + 0.5  # never hog the executor for more than half a second
         while self.stream.time_ns + self.block_ns <= target + 1 and time.monotonic() < budget:
-            if not self._step():
+            due = int((target + 1 - self.stream.time_ns) // self.block_ns)  # a catch-up: > 1
+            if not self._step(min(due, FAST_BATCH)):
                 return
         lag = (target - self.stream.time_ns) / self.block_ns
         if lag > LAG_BLOCKS:
@@ -278,19 +282,24 @@ class SimulatorNode(RotorSimNode):
         return (w[-1][1] - w[0][1]) * 1e-9 / (w[-1][0] - w[0][0])
 
     # -- one block --------------------------------------------------------------------------
-    def _step(self) -> bool:
-        """Integrate and publish one block; False when there is nothing more to do."""
+    def _step(self, count: int = 1) -> bool:
+        """Integrate and publish up to ``count`` blocks; False when there is nothing more to do."""
         if self.duration and self.stream.time >= self.duration - 1e-12:
             self._finish()
             return False
         if self.stop is not None and self.stop.requested:  # SIGINT/SIGTERM: stop between blocks
             return False
-        block = self.stream.next_block()
-        if block is None:
+        if self.duration:
+            left = math.ceil((self.duration - self.stream.time) * 1e9 / self.block_ns - 1e-9)
+            count = min(count, max(1, left))
+        blocks = self.stream.next_blocks(count)
+        if not blocks:
             return False
-        for key, data in block_messages(self.stream, block, self.publish_clock):
-            self.pubs[key].publish(data)  # serialized once, by the core
-        self.activity += 1
+        for block in blocks:
+            for key, data in block_messages(self.stream, block, self.publish_clock):
+                self.pubs[key].publish(data)  # serialized once, by the core
+        block = blocks[-1]
+        self.activity += len(blocks)
         now = time.monotonic()
         self._rtf_window.append((now, block.end_ns))
         while len(self._rtf_window) > 2 and now - self._rtf_window[0][0] > 2.0:

@@ -1,0 +1,106 @@
+"""RigStream.next_blocks: the blocks of as many next_block calls, bit for bit.
+
+The batch integrates many blocks in one call; everything a block carries -- samples, stamps,
+truth, scenario edges and active events, the error of the last good block -- must be what the
+one-block-at-a-time stream (the live node's path before it) gives.  Covered: a healthy stream
+with probe noise, a drift (a parameter update every block), probe faults with dropouts, a crack
+a speed ramp (never batched) and a run that ends at the bearing wall inside a batch.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from rotor_sim.scenario import load, parse
+from rotor_sim.simulator_config import SimulatorConfig, scenario_values
+
+
+def config(sc) -> SimulatorConfig:
+    return SimulatorConfig.from_flat(sc.case, sc.bearing, scenario_values(sc), None, sc)
+
+
+def scenarios():
+    noisy = {"name": "noisy", "case": 4, "bearing": "cavitated", "duration": 6.0}
+    noisy["probe"] = {"noise_rms": 2.0e-7, "runout": 1.0e-6}
+    yield "healthy_noisy", parse(noisy)
+    for name in ("fouling", "probe_faults", "crack", "runup_case2"):
+        sc = load(name)
+        yield name, dataclasses.replace(sc, duration=min(sc.duration, 8.0))
+    # case 2 with the pi-film bearing and the Table's p0 has no equilibrium: the journal reaches
+    # the wall after about 0.6 s, inside a block
+    yield "wall", parse({"name": "wall", "case": 2, "bearing": "cavitated", "duration": 3.0})
+
+
+def fingerprint(block) -> tuple:
+    truth = block.truth
+    return (
+        block.stamp_ns,
+        block.end_ns,
+        block.last_ns,
+        block.samples,
+        block.theta,
+        block.omega,
+        block.eccentricity,
+        block.attitude,
+        tuple((p, pb.stamp_ns, pb.points.tobytes()) for p, pb in block.planes.items()),
+        None
+        if truth is None
+        else (
+            truth.regime,
+            truth.speed,
+            truth.eccentricity,
+            truth.attitude,
+            truth.contact_force,
+            truth.values.tobytes(),
+        ),
+        tuple((e.event.name, e.edge, e.time) for e in block.edges),
+        tuple(e.name for e in block.active),
+        None if block.error is None else str(block.error),
+    )
+
+
+def one_at_a_time(cfg) -> list[tuple]:
+    s = cfg.make_stream()
+    end = int(round(cfg.duration * 1e9))
+    out = []
+    while s.time_ns < end:
+        b = s.next_block()
+        if b is None:
+            break
+        out.append(fingerprint(b))
+    return out
+
+
+def batched(cfg, count: int) -> tuple[list[tuple], int]:
+    s = cfg.make_stream()
+    end = int(round(cfg.duration * 1e9))
+    out, calls = [], 0
+    while s.time_ns < end:
+        left = -(-(end - s.time_ns) // cfg.block_ns)
+        blocks = s.next_blocks(min(count, left))
+        calls += 1
+        if not blocks:
+            break
+        out += [fingerprint(b) for b in blocks]
+    return out, calls
+
+
+@pytest.mark.parametrize(
+    "name,sc", list(scenarios()), ids=lambda v: v if isinstance(v, str) else ""
+)
+def test_batches_are_the_single_blocks(name, sc):
+    cfg = config(sc)
+    want = one_at_a_time(cfg)
+    assert want, "the stream gave no block"
+    for count in (7, 20):
+        got, calls = batched(cfg, count)
+        assert len(got) == len(want)
+        for i, (g, w) in enumerate(zip(got, want)):
+            assert g == w, f"{name}: block {i} differs with batches of {count}"
+        if name == "healthy_noisy":
+            assert calls < len(want) / 3  # it did batch
+    if name == "wall":
+        assert want[-1][-1] is not None and "wall" in want[-1][-1]
+        assert want[-1][3] < cfg.block_samples  # the last good block is short
