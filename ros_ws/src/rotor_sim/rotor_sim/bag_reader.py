@@ -78,13 +78,18 @@ class TopicInfo:
     schema: str = ""  # ros2msg text; '' = the installed definition of ``type``
 
 
+#: libyaml's safe loader when PyYAML has it: the same values for these plain documents, several
+#: times faster (reading a corpus item's labels back opens its bag's metadata and QoS texts).
+_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 def parse_qos(text: str) -> list[dict]:
     """The ``offered_qos_profiles`` of a channel's metadata; [] if unreadable.
 
     ``text`` is the metadata value: a YAML sequence in a string.
     """
     try:
-        data = yaml.safe_load(text) if text else []
+        data = yaml.load(text, Loader=_YAML_LOADER) if text else []
     except yaml.YAMLError:
         return []
     return [d for d in data if isinstance(d, dict)] if isinstance(data, list) else []
@@ -201,7 +206,9 @@ def read_metadata_yaml(directory: Path) -> tuple[dict | None, str | None]:
     if not meta.is_file():
         return None, None
     try:
-        info = yaml.safe_load(meta.read_bytes().decode("utf-8"))["rosbag2_bagfile_information"]
+        info = yaml.load(meta.read_bytes().decode("utf-8"), Loader=_YAML_LOADER)[
+            "rosbag2_bagfile_information"
+        ]
         if not isinstance(info, dict):
             raise TypeError("not a mapping")
         return info, None

@@ -113,6 +113,70 @@ def diagnostic_array(stamp_ns: int, statuses: Iterable[Status], frame_id: str = 
     return b"".join(parts)
 
 
+_U32 = struct.Struct("<I").unpack_from
+_STAMP = struct.Struct("<iI").unpack_from
+
+
+def read_diagnostic_array(data: bytes) -> tuple[int, list[dict]] | None:
+    """``(header.stamp in ns, statuses)`` of a serialized ``DiagnosticArray``, or None.
+
+    The reader of what :func:`diagnostic_array` writes, in the dict form of
+    :meth:`rotor_sim.msgdecode.MessageDecoder.diagnostic_array` (tested equal on the rig's
+    messages): a tenth of the generic decoder's cost, which reading a corpus item's labels
+    back spends on every truth message.  None for anything it does not read exactly as the
+    generic decoder would (not little-endian CDR, a length past the end, text that is not
+    UTF-8): the caller then decodes it the generic way, which reports what is wrong.
+    """
+    if len(data) < 12 or data[:4] != b"\x00\x01\x00\x00":
+        return None
+    end = len(data)
+    try:
+        sec, nsec = _STAMP(data, 4)
+        off = 12  # buffer offset; CDR alignment counts from 4
+
+        def string(off: int) -> tuple[str, int]:
+            off += -(off - 4) & 3
+            n = _U32(data, off)[0]
+            stop = off + 3 + n
+            if n == 0 or stop >= end or data[stop] != 0:
+                raise ValueError("bad string")
+            return data[off + 4 : stop].decode(), stop + 1
+
+        _, off = string(off)  # frame_id
+        off += -(off - 4) & 3
+        count = _U32(data, off)[0]
+        off += 4
+        if count > end:
+            return None
+        statuses = []
+        for _ in range(count):
+            level = data[off]
+            name, off = string(off + 1)
+            message, off = string(off)
+            hardware_id, off = string(off)
+            off += -(off - 4) & 3
+            nv = _U32(data, off)[0]
+            off += 4
+            if nv > end:
+                return None
+            values = {}
+            for _ in range(nv):
+                key, off = string(off)
+                values[key], off = string(off)
+            statuses.append(
+                {
+                    "level": level,
+                    "name": name,
+                    "message": message,
+                    "hardware_id": hardware_id,
+                    "values": values,
+                }
+            )
+    except (ValueError, IndexError, struct.error, UnicodeDecodeError):
+        return None
+    return sec * 1_000_000_000 + nsec, statuses
+
+
 def _num(v: float) -> str:
     return repr(float(v))
 
