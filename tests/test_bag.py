@@ -227,3 +227,36 @@ def test_metadata_yaml_text_is_pyyamls_safe_dump(tmp_path):
     for t in TOPICS.values():
         want = yaml.safe_dump([dict(t.qos)], default_flow_style=False, sort_keys=False).strip()
         assert dump_qos((t.qos,)) == want
+
+
+@pytest.mark.parametrize("max_file_size", [0, 3000])
+def test_write_block_is_write_for_each(tmp_path, max_file_size):
+    """BagWriter.write_block (the offline writer's per-block call) makes the bag write() makes,
+    with and without file splits (a split may fall between two messages of a block)."""
+    from rotor_sim.bag_reader import TopicInfo
+    from rotor_sim.bag_writer import BagWriter
+
+    topics = [TopicInfo(f"/t{i}", "std_msgs/msg/String", ()) for i in range(3)]
+    blocks = [
+        (1000 * k, [(f"/t{k % 3}", bytes([k % 256]) * 300), ("/t1", b"\0\1\0\0x")])
+        for k in range(40)
+    ]
+    out = {}
+    for mode in ("each", "block"):
+        d = tmp_path / mode / "bag"  # the same name: it is written into the files
+        with BagWriter(d, "none", max_file_size=max_file_size, chunk_size=1000) as w:
+            for t in topics:
+                w.add_topic(t)
+            for t, msgs in blocks:
+                if mode == "block":
+                    w.write_block(msgs, t)
+                else:
+                    for topic, data in msgs:
+                        w.write(topic, data, t, t)
+        out[mode] = sorted((p.name, p.read_bytes()) for p in d.glob("*.mcap"))
+        meta = (d / "metadata.yaml").read_text()
+        out[mode + "_meta"] = meta[: meta.index("custom_data")]
+    assert out["block"] == out["each"]
+    assert out["block_meta"] == out["each_meta"]
+    if max_file_size:
+        assert len(out["each"]) > 1

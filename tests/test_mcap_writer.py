@@ -96,3 +96,31 @@ def test_refuses_unknown_compression_and_late_messages():
     w.finish()
     with pytest.raises(McapWriterError, match="after finish"):
         w.add_message(1, 0, b"", 0)
+
+
+@pytest.mark.parametrize("chunk_size", [1, 5000, 1 << 20])
+def test_add_messages_is_add_message_for_each(chunk_size):
+    """The per-block path (several messages at one time) writes what one-by-one writes."""
+    rng = random.Random(chunk_size)
+    blocks = [
+        (
+            1_000 + 50 * i,
+            [(rng.randint(1, 3), rng.randbytes(rng.choice((8, 72, 4000)))) for _ in range(5)],
+        )
+        for i in range(200)
+    ]
+    one, many = io.BytesIO(), io.BytesIO()
+    for stream, grouped in ((one, False), (many, True)):
+        w = McapWriter(stream, chunk_size=chunk_size, compression="")
+        w.start("ros2", "x")
+        w.register_schema("s", "ros2msg", b"")
+        for c in range(3):
+            w.register_channel(f"/c{c}", "cdr", 1, {})
+        for t, msgs in blocks:
+            if grouped:
+                w.add_messages(msgs, t, t)
+            else:
+                for channel, data in msgs:
+                    w.add_message(channel, t, data, t)
+        w.finish()
+    assert many.getvalue() == one.getvalue()

@@ -278,6 +278,34 @@ class BagWriter:
             f.end = log_time
         self.counts[topic] += 1
 
+    def write_block(self, messages: Sequence[tuple[str, bytes]], log_time: int) -> None:
+        """:meth:`write` of each ``(topic, data)`` of ``messages`` at one time (ns, log and
+        publish): the same bag, with the per-message work done once (a block of the rig)."""
+        if self.failed is not None:
+            raise self.failed
+        if self.max_file_size or self.max_file_duration_ns:
+            for topic, data in messages:  # a file may end between two of them
+                self.write(topic, data, log_time, log_time)
+            return
+        channels = self._channels
+        try:
+            self._writer.add_messages(
+                [(channels[topic], data) for topic, data in messages], log_time, log_time
+            )
+        except OSError as exc:
+            self._guard_failed(exc)
+        f = self.files[-1]
+        f.count += len(messages)
+        for topic, _ in messages:
+            f.topic_counts[topic] = f.topic_counts.get(topic, 0) + 1
+            self.counts[topic] += 1
+        if f.start is None:
+            f.start = f.end = log_time
+        elif log_time < f.start:
+            f.start = log_time
+        elif log_time > f.end:
+            f.end = log_time
+
     def flush(self) -> None:
         """Push completed chunks to the disk (a crash after this loses only the open chunk)."""
         if self._fh is not None and self.failed is None:

@@ -92,8 +92,10 @@ def write_bag(
             if not blocks:
                 break
             for block in blocks:
-                for key, data in block_messages(stream, block):
-                    writer.write(names[key], wire_form(data), block.end_ns, block.end_ns)
+                writer.write_block(
+                    [(names[key], wire_form(data)) for key, data in block_messages(stream, block)],
+                    block.end_ns,
+                )
                 if block.error is not None:
                     error = block.error
             if progress is not None:
