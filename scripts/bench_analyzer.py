@@ -9,6 +9,7 @@ the analyzer uses at most 3 % of one core (the median of --repeats runs).
 """
 
 import argparse
+import os
 import signal
 import statistics
 import time
@@ -22,7 +23,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     a = ap.parse_args()
     bench_env()
-    shares = []
+    shares, loads = [], []
     for _ in range(a.repeats):
         an = ros2_run(
             "analyzer",
@@ -45,11 +46,13 @@ def main() -> None:
         for p in (sim, an):
             p.wait(timeout=30)
         shares.append((c1 - c0) / (t1 - t0))
+        # the machine's load beside each figure: other work on these cores inflates it
+        loads.append(os.getloadavg()[0])
     share = statistics.median(shares)
+    runs = ", ".join(f"{100 * x:.1f} (load {ld:.2f})" for x, ld in zip(shares, loads))
     print(
         f"analyzer: 2 planes x 10 kHz, 1 s window, 10 updates/s: CPU {100 * share:.1f} % of one "
-        f"core, median of {a.repeats} runs of {a.seconds:g} s "
-        f"({', '.join(f'{100 * x:.1f}' for x in shares)}; target <= 3 %) "
+        f"core, median of {a.repeats} runs of {a.seconds:g} s ({runs}; target <= 3 %) "
         f"{'ok' if share <= 0.03 else 'FAIL'}"
     )
     raise SystemExit(0 if share <= 0.03 else 1)

@@ -12,6 +12,7 @@ from rotor_sim.analysis import (
     WhirlState,
     WindowReport,
     blocks_from_arrays,
+    window_features,
 )
 from rotor_sim.blocks import ProbeBlock
 from rotor_sim.cases import resolve_run
@@ -216,3 +217,139 @@ def test_rolling_window_holds_the_newest_samples_in_order():
         ref = np.concatenate((ref, v))[-cap:]
         assert ring.size == len(ref)
         assert np.array_equal(ring.view("a"), ref) and np.array_equal(ring.view("c"), ref * 1j)
+
+
+# -- the rolling analyzer's shortcuts are exact --------------------------------------------------
+def _whirl_signal(seconds, fs, seed=7):
+    """Probe readings of a forward 1X orbit plus a sub-synchronous whirl, noise and a gap (m)."""
+    t = np.arange(int(round(seconds * fs))) / fs
+    rng = np.random.default_rng(seed)
+    th = 2 * math.pi * 50.0 * t
+    h = 5e-6 * np.cos(th) + 2e-6 * np.cos(0.47 * th + 0.3) + 1e-7 * rng.standard_normal(len(t))
+    v = 5e-6 * np.sin(th) + 2e-6 * np.sin(0.47 * th + 0.3) + 1e-7 * rng.standard_normal(len(t))
+    a = math.radians(45.0)  # the default probes, 45 deg either side of vertical
+    x = 2e-4 + h * math.sin(a) + v * math.cos(a)
+    y = 2e-4 + h * math.sin(-a) + v * math.cos(-a)
+    return t, x, y, np.mod(th, 2 * math.pi)
+
+
+@pytest.mark.parametrize("block_samples", [250, 333, 1000, 2600])
+def test_rolling_analyzer_equals_window_features_bit_for_bit(block_samples):
+    """Each report equals window_features of its window, to the last bit.
+
+    The analyzer computes the per-sample columns once per block (and only when a report needs
+    them), keeps the probe readings as complex, and builds the spectrum in place: all of it
+    must give the very numbers of the plain function.  Blocks that do not divide the hop test
+    the deferred batches.
+    """
+    cfg = AnalysisConfig(window=0.5, update_rate=8.0, clearance=1e-4, speed=50.0)
+    t, x, y, p = _whirl_signal(4.0, FS)
+    an = PlaneAnalyzer("p", cfg)
+    times, seen, checked = [], 0, 0
+    for block in blocks_from_arrays(t, x, y, p, block_samples):
+        times.append(block.t + block.stamp_ns * 1e-9)  # the sample times the analyzer keeps
+        seen += len(block)
+        for item in an.push(block):
+            assert isinstance(item, WindowReport), item
+            n = an.window_samples
+            s = slice(seen - n, seen)
+            ref, ref_spec = window_features(
+                np.concatenate(times)[s], x[s], y[s], p[s], an.sample_rate, cfg
+            )
+            assert item.features == ref
+            for name in ("frequency", "forward", "backward", "x", "y"):
+                assert np.array_equal(getattr(item.spectrum, name), getattr(ref_spec, name))
+            checked += 1
+    assert checked >= 3
+
+
+def test_full_spectrum_equals_its_textbook_form():
+    """The in-place transform, the lazy x/y spectra and the shared bin frequencies."""
+    rng = np.random.default_rng(11)
+    for n in (8, 777, 2000):
+        x, y = rng.standard_normal(n), rng.standard_normal(n)
+        w = 0.5 - 0.5 * np.cos(2.0 * math.pi * np.arange(n) / n)
+        z = np.fft.fft(((x - x.mean()) + 1j * (y - y.mean())) * w) / w.sum()
+        nh = n // 2 + 1
+        zm = np.conj(np.concatenate((z[:1], z[:0:-1]))[:nh])
+        spec = full_spectrum(x, y, FS)
+        assert np.array_equal(spec.frequency, np.arange(nh) * (FS / n))
+        assert np.array_equal(spec.forward, np.abs(z[:nh]))
+        assert np.array_equal(spec.backward, np.abs(zm))
+        xs, ys = np.abs(z[:nh] + zm), np.abs(z[:nh] - zm)
+        xs[0] *= 0.5
+        ys[0] *= 0.5
+        assert np.array_equal(spec.x, xs) and np.array_equal(spec.y, ys)
+
+
+# -- probe blocks: the direct parser reads what the generic decoder reads --------------------------
+def test_probe_block_parser_equals_the_generic_decoder():
+    """Valid, truncated and corrupted messages: the same block, or the same error."""
+    from rotor_sim.blocks import BlockFormatError, serialize
+    from rotor_sim.msgdecode import MessageDecoder
+
+    dec = MessageDecoder()
+
+    def generic(data):
+        try:
+            b = dec.decode_probe_block(data)
+        except BlockFormatError as exc:
+            return ("error", str(exc))
+        return ("ok", b.stamp_ns, b.frame_id, b.t.tobytes(), b.x.tobytes(), b.phase.tobytes())
+
+    def direct(data):
+        try:
+            b = dec.probe_block(data)
+        except BlockFormatError as exc:
+            return ("error", str(exc))
+        return ("ok", b.stamp_ns, b.frame_id, b.t.tobytes(), b.x.tobytes(), b.phase.tobytes())
+
+    t, x, y, p = _whirl_signal(0.05, FS)
+    good = serialize(ProbeBlock(1_234_567_890, t, x, y, p), "rotor_sim/journal_probes")
+    rng = np.random.default_rng(5)
+    outcomes = set()
+    for i in range(400):
+        d = bytearray(good)
+        if i % 4 == 0:
+            d = d[: rng.integers(len(d))]  # truncated
+        elif i % 4 == 1:
+            d[rng.integers(150)] = rng.integers(256)  # a length, a name, an offset ...
+        elif i % 4 == 2:
+            d[rng.integers(150)] ^= 1 << int(rng.integers(8))
+        else:
+            d[rng.integers(len(d))] = 0xFF  # anywhere: NaN samples among others
+        a, b = generic(bytes(d)), direct(bytes(d))
+        if a[0] == "error":  # the generic decoder's own exceptions carry its message
+            assert b[0] == "error" and a[1] in b[1], (i, a, b)
+        else:
+            assert a == b, i
+        outcomes.add(a[0])
+    assert outcomes == {"ok", "error"}
+    assert direct(good)[0] == "ok" and dec.probe_block(good).points is not None
+
+
+# -- serialized outputs decode to what was meant ------------------------------------------------
+def test_msgencode_messages_decode_with_the_generic_decoder():
+    from rotor_sim import msgencode
+    from rotor_sim.msgdecode import MessageDecoder
+
+    dec = MessageDecoder()
+    assert dec.decode("std_msgs/msg/Float64", msgencode.float64(-2.5e-7)).data == -2.5e-7
+    for text in ("", "a", "oil_whirl", "ünï"):
+        assert dec.decode("std_msgs/msg/String", msgencode.string(text)).data == text
+    statuses = [
+        (1, "analyzer: journal", "oil_whirl", "/ns/analyzer", [("speed", "100"), ("k", "")]),
+        (0, "x", "", "", []),
+        (3, "analyzer: journal claims", "none", "/ns/analyzer", [("detail", "ü")]),
+    ]
+    data = msgencode.diagnostic_array(12 * 10**9 + 345, statuses)
+    stamp, got = dec.decode_diagnostic_array(data)
+    assert stamp == 12 * 10**9 + 345
+    assert [
+        (s["level"], s["name"], s["message"], s["hardware_id"], list(s["values"].items()))
+        for s in got
+    ] == statuses
+    assert msgencode.diagnostic_values({"a": 1.0 / 3.0, "b": float("nan"), "c": True}) == [
+        ("a", "0.333333"),
+        ("c", "True"),
+    ]

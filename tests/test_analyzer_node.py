@@ -102,3 +102,71 @@ def test_analyzer_bad_startup_parameter():
     assert p.wait(60) == 2
     lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and "window" in lines[0] and "Traceback" not in p.stderr
+
+
+def test_serialized_outputs_are_what_rclpy_sends():
+    """The analyzer publishes bytes from rotor_sim.msgencode: rclpy's own serialization."""
+    from diagnostic_msgs.msg import KeyValue
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from rotor_sim import msgencode
+
+    for v in (0.0, -1.5e-7, 123.456):
+        assert msgencode.float64(v) == serialize_message(Float64(data=v))
+    for text in ("", "abc", "oil_whirl", "subsynchronous"):
+        assert msgencode.string(text) == serialize_message(String(data=text))
+    rng = np.random.default_rng(2)
+
+    def text():
+        return "".join(rng.choice(list("ab: _/.0ü"), int(rng.integers(0, 9))))
+
+    for trial in range(50):
+        statuses = [
+            (
+                int(rng.integers(0, 4)),
+                text(),
+                text(),
+                text(),
+                [(text(), text()) for _ in range(int(rng.integers(0, 4)))],
+            )
+            for _ in range(int(rng.integers(0, 6)))
+        ]
+        arr = DiagnosticArray()
+        arr.header.stamp.sec, arr.header.stamp.nanosec = trial, 1000 * trial
+        arr.status = [
+            DiagnosticStatus(
+                level=bytes([lv]),
+                name=n,
+                message=m,
+                hardware_id=h,
+                values=[KeyValue(key=k, value=v) for k, v in kv],
+            )
+            for lv, n, m, h, kv in statuses
+        ]
+        data = msgencode.diagnostic_array(trial * 10**9 + 1000 * trial, statuses)
+        # the same length and message (Fast-CDR leaves its padding bytes uninitialised)
+        assert len(data) == len(serialize_message(arr))
+        assert deserialize_message(data, DiagnosticArray) == arr
+
+
+def test_the_analyzer_is_spun_by_the_events_executor(ros_node):
+    """Its node class asks for the EventsExecutor; the other nodes keep the default."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    from rotor_sim.nodes.analyzer_node import AnalyzerNode
+    from rotor_sim.nodes.base import RotorSimNode, make_executor
+    from rotor_sim.nodes.simulator_node import SimulatorNode
+
+    assert AnalyzerNode.EXECUTOR == "events"
+    assert SimulatorNode.EXECUTOR == RotorSimNode.EXECUTOR == "single_threaded"
+    assert isinstance(make_executor("single_threaded"), SingleThreadedExecutor)
+    try:
+        from rclpy.experimental import EventsExecutor  # noqa: F401 - rclpy >= 7.1.4
+    except ImportError:
+        assert isinstance(make_executor("events"), SingleThreadedExecutor)
+    else:
+        ex = make_executor("events")
+        assert type(ex).__name__ == "EventsExecutor"
+        ex.shutdown()
+    with pytest.raises(ValueError, match="unknown executor"):
+        make_executor("multi")

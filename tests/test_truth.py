@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.serialization import deserialize_message, serialize_message
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rclpy.serialization import deserialize_message
 
 from rotor_sim import truth as truth_mod
 from rotor_sim.cases import resolve_run
@@ -107,20 +107,5 @@ def test_truth_message_is_what_rclpy_serializes():
     assert [s.name for s in msg.status] == ["truth: regime", "truth: event a"]
     assert msg.status[0].level == DiagnosticStatus.WARN
     assert [(kv.key, kv.value) for kv in msg.status[0].values] == values
-    ref = DiagnosticArray()
-    ref.header.stamp.sec, ref.header.stamp.nanosec = 1234, 567_890_123
-    ref.status = [
-        DiagnosticStatus(
-            level=bytes([lv]),
-            name=n,
-            message=mm,
-            hardware_id=h,
-            values=[KeyValue(key=k, value=v) for k, v in vals],
-        )
-        for lv, n, mm, h, vals in statuses
-    ]
-    expect = serialize_message(ref)
-    # rclpy pads the end to 4 bytes; Fast-CDR leaves alignment padding uninitialised (we zero
-    # it), so the bytes are compared as decoded messages, and the lengths exactly
-    assert len(expect) - len(ours) in (0, 1, 2, 3)
-    assert deserialize_message(expect, DiagnosticArray) == msg
+    # byte-level equality with rclpy's serialize_message, for random statuses: the analyzer
+    # node's test of the same writer (rotor_sim.msgencode.diagnostic_array)

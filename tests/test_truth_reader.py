@@ -1,4 +1,4 @@
-"""truth_cdr.read_diagnostic_array (the labels' fast reader) against the generic decoder.
+"""msgdecode.read_diagnostic_array (the direct DiagnosticArray reader) against the generic decoder.
 
 The reference is mcap-ros2-support's decoder driven by the message definition the bag
 carries (rotor_sim.msgdecode).  Every truth and truth/events message of a scenario bag with
@@ -11,11 +11,11 @@ from __future__ import annotations
 import dataclasses
 
 from rotor_sim.bag_reader import BagReader
-from rotor_sim.msgdecode import MessageDecoder
+from rotor_sim.msgdecode import MessageDecoder, read_diagnostic_array
+from rotor_sim.msgencode import diagnostic_array
 from rotor_sim.rig_bag import write_bag
 from rotor_sim.scenario import load
 from rotor_sim.simulator_config import SimulatorConfig, scenario_values
-from rotor_sim.truth_cdr import diagnostic_array, read_diagnostic_array
 
 
 def test_reads_what_the_generic_decoder_reads(tmp_path):
@@ -26,7 +26,7 @@ def test_reads_what_the_generic_decoder_reads(tmp_path):
     dec = MessageDecoder()
     seen = 0
     for m in BagReader(path).messages(["/truth", "/truth/events"]):
-        assert read_diagnostic_array(m.data) == dec.diagnostic_array(m.data, m.schema)
+        assert read_diagnostic_array(m.data) == dec.decode_diagnostic_array(m.data, m.schema)
         seen += 1
     assert seen == counts["/truth"] + counts["/truth/events"]
 

@@ -222,33 +222,118 @@ def window_features(
 ) -> tuple[Features, FullSpectrum]:
     """All features of one window of probe readings ``x, y`` (m) with keyphasor ``phase`` (rad).
 
-    ``carrier`` may pass ``exp(-i phase)`` and ``unwrapped`` the unwrapped shaft angle (rad):
-    the rolling analyzer keeps both per sample, so each is computed once per sample, not once
-    per window the sample falls in.
+    ``carrier`` may pass ``exp(-i phase)`` and ``unwrapped`` the unwrapped shaft angle (rad),
+    if the caller has them.
     """
     hx, hy = probes_to_xy(x, y, cfg.x_angle, cfg.y_angle)
-    spec = full_spectrum(hx, hy, sample_rate)
     if cfg.speed is not None:
         speed = cfg.speed
     elif unwrapped is not None and len(t) > 1:
-        speed = float((unwrapped[-1] - unwrapped[0]) / (t[-1] - t[0]) / (2 * math.pi))
+        speed = _unwrapped_speed(t, unwrapped)
     else:
         speed = running_speed(t, phase)
-    kp = KeyphasorProjection(np.exp(-1j * phase) if carrier is None else carrier)
-    mean_x, mean_y = float(x.mean()), float(y.mean())
-    v1x, v1y = kp.vector(x, 1, mean=mean_x), kp.vector(y, 1, mean=mean_y)
-    v2x, v2y = kp.vector(x, 2, mean=mean_x), kp.vector(y, 2, mean=mean_y)
-    # forward/backward 1X from the horizontal/vertical orbit z = hx + i hy
-    mx, my = float(hx.mean()), float(hy.mean())
-    z = hx + 1j * hy
-    fwd1 = abs(kp.vector(z, 1, real=False, mean=complex(mx, my)))
-    bwd1 = abs(kp.vector(z, -1, real=False, mean=complex(mx, my)))
-    ecc = math.hypot(mx, my) / cfg.clearance if cfg.clearance else float("nan")
-    ecc_max = (
-        math.sqrt(float(np.max(hx * hx + hy * hy))) / cfg.clearance
-        if cfg.clearance
-        else float("nan")
+    carrier = np.exp(-1j * phase) if carrier is None else carrier
+    mom = _moments(x, y, hx + 1j * hy, carrier, hx * hx + hy * hy if cfg.clearance else None)
+    spec = full_spectrum(hx, hy, sample_rate, mean=(mom.mean_h, mom.mean_v))
+    return _features(float(t[-1]), speed, mom, spec, cfg), spec
+
+
+def _unwrapped_speed(t: np.ndarray, unwrapped: np.ndarray) -> float:
+    """Mean running speed (Hz) over a window from its unwrapped shaft angle (rad)."""
+    return float((unwrapped[-1] - unwrapped[0]) / (t[-1] - t[0]) / (2 * math.pi))
+
+
+@dataclass(frozen=True)
+class _Moments:
+    """What the features of a window take from its samples besides the spectrum (SI).
+
+    Attributes
+    ----------
+    mean_x, mean_y : float
+        Mean probe readings, m.
+    mean_h, mean_v : float
+        Mean horizontal and vertical position (the centreline), m.
+    v1x, v1y, v2x, v2y : complex
+        1X and 2X vectors of the probes (:class:`~rotor_sim.spectrum.KeyphasorProjection`), m.
+    forward_1x, backward_1x : float
+        Forward and backward 1X amplitude of the orbit ``h + i v``, m.
+    pk_pk_x, pk_pk_y : float
+        Peak-to-peak probe readings, m.
+    r2_max : float
+        Largest ``h^2 + v^2``, m^2 (NaN when not needed: no clearance).
+    """
+
+    mean_x: float
+    mean_y: float
+    mean_h: float
+    mean_v: float
+    v1x: complex
+    v1y: complex
+    v2x: complex
+    v2y: complex
+    forward_1x: float
+    backward_1x: float
+    pk_pk_x: float
+    pk_pk_y: float
+    r2_max: float
+
+
+def _mean(a: np.ndarray) -> float:
+    # what ndarray.mean() computes (the same pairwise sum, divided by the count), without its
+    # Python-level overhead
+    return float(np.add.reduce(a) / a.shape[0])
+
+
+def _moments(
+    x: np.ndarray, y: np.ndarray, z: np.ndarray, carrier: np.ndarray, r2: np.ndarray | None
+) -> _Moments:
+    """The :class:`_Moments` of one window.
+
+    Parameters
+    ----------
+    x, y : ndarray
+        Probe readings, m: real, or complex ``x + 0j`` (what the projections convert real
+        readings to; the rolling analyzer keeps them so, converted once per sample).
+    z : ndarray of complex
+        The orbit ``h + i v`` (horizontal + i vertical position), m.
+    carrier : ndarray of complex
+        ``exp(-i phase)`` of the keyphasor phase.
+    r2 : ndarray or None
+        ``h^2 + v^2``, m^2; None when not needed (no clearance).
+    """
+    kp = KeyphasorProjection(carrier)
+    xr, yr = x.real, y.real
+    mean_x, mean_y = _mean(xr), _mean(yr)
+    mh, mv = _mean(z.real), _mean(z.imag)
+    zmean = complex(mh, mv)
+    return _Moments(
+        mean_x=mean_x,
+        mean_y=mean_y,
+        mean_h=mh,
+        mean_v=mv,
+        v1x=kp.vector(x, 1, mean=mean_x),
+        v1y=kp.vector(y, 1, mean=mean_y),
+        v2x=kp.vector(x, 2, mean=mean_x),
+        v2y=kp.vector(y, 2, mean=mean_y),
+        # forward/backward 1X from the horizontal/vertical orbit
+        forward_1x=abs(kp.vector(z, 1, real=False, mean=zmean)),
+        backward_1x=abs(kp.vector(z, -1, real=False, mean=zmean)),
+        pk_pk_x=float(np.ptp(xr)),
+        pk_pk_y=float(np.ptp(yr)),
+        r2_max=float("nan") if r2 is None else float(np.max(r2)),
     )
+
+
+def _features(
+    t_end: float, speed: float, mom: _Moments, spec: FullSpectrum, cfg: AnalysisConfig
+) -> Features:
+    """The :class:`Features` of a window ending at ``t_end`` (s) at ``speed`` (Hz)."""
+    mx, my = mom.mean_h, mom.mean_v
+    if cfg.clearance:
+        ecc = math.hypot(mx, my) / cfg.clearance
+        ecc_max = math.sqrt(mom.r2_max) / cfg.clearance
+    else:
+        ecc = ecc_max = float("nan")
     # Largest sub-synchronous component, forward or backward, from 0.05 X (and
     # 3 bins) up to 0.95 X, staying 3 bins clear of 1X: the Hann main lobe is
     # +-2 bins wide, so closer bins hold 1X leakage, not another component.
@@ -264,21 +349,21 @@ def window_features(
             mag = spec.forward if forward else spec.backward
             pk = interpolate_peak(mag, lo + (kf if forward else kb), df)
             sub = (pk.frequency, pk.amplitude, pk.frequency / speed, bool(forward))
-    feats = Features(
-        t_end=float(t[-1]),
+    return Features(
+        t_end=t_end,
         speed=float(speed),
-        amp_1x_x=abs(v1x),
-        phase_1x_x=_lag_deg(v1x),
-        amp_1x_y=abs(v1y),
-        phase_1x_y=_lag_deg(v1y),
-        amp_2x_x=abs(v2x),
-        phase_2x_x=_lag_deg(v2x),
-        amp_2x_y=abs(v2y),
-        phase_2x_y=_lag_deg(v2y),
-        forward_1x=fwd1,
-        backward_1x=bwd1,
-        pk_pk_x=float(np.ptp(x)),
-        pk_pk_y=float(np.ptp(y)),
+        amp_1x_x=abs(mom.v1x),
+        phase_1x_x=_lag_deg(mom.v1x),
+        amp_1x_y=abs(mom.v1y),
+        phase_1x_y=_lag_deg(mom.v1y),
+        amp_2x_x=abs(mom.v2x),
+        phase_2x_x=_lag_deg(mom.v2x),
+        amp_2x_y=abs(mom.v2y),
+        phase_2x_y=_lag_deg(mom.v2y),
+        forward_1x=mom.forward_1x,
+        backward_1x=mom.backward_1x,
+        pk_pk_x=mom.pk_pk_x,
+        pk_pk_y=mom.pk_pk_y,
         mean_x=mx,
         mean_y=my,
         eccentricity=ecc,
@@ -288,7 +373,6 @@ def window_features(
         sub_ratio=sub[2],
         sub_forward=sub[3],
     )
-    return feats, spec
 
 
 def classify(f: Features, cfg: AnalysisConfig) -> WhirlState:
@@ -361,41 +445,77 @@ class RollingWindow:
     """The last ``cap`` samples of named columns, always contiguous, without re-copying on append.
 
     Every sample is stored twice, at ``i`` and ``i + cap`` of a ``2 cap`` buffer, so the newest
-    ``cap`` samples are one slice whatever the write position (the mirrored ring buffer).
+    ``cap`` samples are one slice whatever the write position (the mirrored ring buffer).  The
+    columns of one dtype share a 2-D buffer (:attr:`groups`), so :meth:`append_rows` copies each
+    dtype's new samples at once.
     """
 
     def __init__(self, cap: int, dtypes: dict[str, type]) -> None:
         self.cap = cap
         self.size = 0
         self._w = 0
-        self._buf = {k: np.empty(2 * cap, dtype=dt) for k, dt in dtypes.items()}
+        #: (dtype, column names) of each buffer, in the order of ``dtypes``.
+        self.groups: list[tuple[np.dtype, list[str]]] = []
+        for name, dt in dtypes.items():
+            dt = np.dtype(dt)
+            for g in self.groups:
+                if g[0] == dt:
+                    g[1].append(name)
+                    break
+            else:
+                self.groups.append((dt, [name]))
+        self._bufs = [np.empty((len(names), 2 * cap), dtype=dt) for dt, names in self.groups]
+        self._row = {
+            name: (buf, i)
+            for buf, (_, names) in zip(self._bufs, self.groups)
+            for i, name in enumerate(names)
+        }
 
     def append(self, **columns: np.ndarray) -> None:
         """Add samples (every column the same length)."""
-        m = len(next(iter(columns.values())))
+        self.append_rows(
+            [np.array([columns[n] for n in names], dtype=dt) for dt, names in self.groups]
+        )
+
+    def append_rows(self, rows: list[np.ndarray]) -> None:
+        """Add samples given as one ``(columns, m)`` array per group (:attr:`groups` order)."""
+        m = rows[0].shape[1]
         cap, w = self.cap, self._w
-        for name, v in columns.items():
-            b = self._buf[name]
+        for b, v in zip(self._bufs, rows):
             if m >= cap:
-                b[:cap] = v[-cap:]
-                b[cap:] = v[-cap:]
+                b[:, :cap] = v[:, -cap:]
+                b[:, cap:] = v[:, -cap:]
                 continue
             first = min(m, cap - w)
-            b[w : w + first] = v[:first]
-            b[w + cap : w + cap + first] = v[:first]
+            b[:, w : w + first] = v[:, :first]
+            b[:, w + cap : w + cap + first] = v[:, :first]
             if first < m:
-                b[: m - first] = v[first:]
-                b[cap : cap + m - first] = v[first:]
+                b[:, : m - first] = v[:, first:]
+                b[:, cap : cap + m - first] = v[:, first:]
         self._w = 0 if m >= cap else (w + m) % cap
         self.size = min(cap, self.size + m)
 
     def view(self, name: str) -> np.ndarray:
         """The newest ``size`` samples of a column, oldest first (a read-only view)."""
         start = (self._w - self.size) % self.cap
-        v = self._buf[name][start : start + self.size]
+        buf, row = self._row[name]
+        v = buf[row, start : start + self.size]
         v.flags.writeable = False
         return v
 
+
+#: Per-sample columns of :class:`PlaneAnalyzer`'s window: sample time (s), unwrapped shaft angle
+#: (rad), ``r2 = h^2 + v^2`` (m^2) of the horizontal/vertical position ``h, v``, carrier
+#: ``exp(-i phase)``, ``z = h + i v`` (m), and the probe readings as ``x + 0j`` (m).
+_RING_COLUMNS = {
+    "t": float,
+    "u": float,
+    "r2": float,
+    "c": complex,
+    "z": complex,
+    "x": complex,
+    "y": complex,
+}
 
 #: Highest sample rate a stream may claim, Hz (10 MHz: beyond any proximity-probe DAQ).
 MAX_SAMPLE_RATE = 1e7
@@ -427,6 +547,10 @@ class PlaneAnalyzer:
 
     def _clear(self) -> None:
         self._ring: RollingWindow | None = None
+        # accepted blocks (t, x, y, phase) not yet in the window: a block's per-sample columns are
+        # computed when a report needs them, for all pending blocks at once
+        self._pending: list[tuple] = []
+        self._pending_n = 0
         self._last_phase: float | None = None
         self._last_angle = 0.0
         self._since = 0
@@ -455,8 +579,11 @@ class PlaneAnalyzer:
                 Level.WARN, f"{self.name}: empty block at t = {t_abs:.6g} s ignored", t_abs
             )
             return
-        arrays = (block.t, block.x, block.y, block.phase)
-        if not all(np.all(np.isfinite(a)) for a in arrays):
+        if block.points is not None:  # one check of the (n, 4) rows instead of four
+            finite = bool(np.isfinite(block.points).all())
+        else:
+            finite = all(np.isfinite(a).all() for a in (block.t, block.x, block.y, block.phase))
+        if not finite:
             self._clear()
             yield StreamEvent(
                 Level.ERROR,
@@ -466,11 +593,14 @@ class PlaneAnalyzer:
             )
             return
         if n >= 2:
-            dts = np.diff(block.t)
+            dts = block.t[1:] - block.t[:-1]  # np.diff
             dt = float(block.t[-1] - block.t[0]) / (
                 n - 1
             )  # regular sampling: the mean step is the step
-            if dt <= 0 or np.any(np.abs(dts - dt) > 1e-6 * dt + 1e-12):
+            # any |dts - dt| > tol, from the extremes: rounding keeps the order, so
+            # max(dts - dt) = max(dts) - dt exactly
+            tol = 1e-6 * dt + 1e-12
+            if dt <= 0 or float(dts.max()) - dt > tol or dt - float(dts.min()) > tol:
                 self._clear()
                 yield StreamEvent(
                     Level.ERROR,
@@ -546,33 +676,78 @@ class PlaneAnalyzer:
                 "repeated samples dropped",
                 t_abs,
             )
-        times = block.t[keep] + t_abs
-        self._append(times, block.x[keep], block.y[keep], block.phase[keep])
+        if c.verdict is Verdict.OVERLAP:
+            t, x, y, p = block.t[keep], block.x[keep], block.y[keep], block.phase[keep]
+        else:  # every sample is new: no copies
+            t, x, y, p = block.t, block.x, block.y, block.phase
+        self._append(t + t_abs, x, y, p)
         yield from self._maybe_report()
 
     def _append(self, t, x, y, p) -> None:
+        self._pending.append((t, x, y, p))
+        self._pending_n += len(t)
+        self._since += len(t)
+        if self._pending_n >= self.window_samples:  # bounded by one window
+            self._flush()
+
+    def _flush(self) -> None:
+        """Add the pending blocks to the window with their per-sample columns.
+
+        Everything computed per sample is computed here, once, not again for each of the
+        window / hop windows the sample falls in: the shaft angle unwrapped sample by sample
+        (the window's speed is one difference), the carrier exp(-i phase), and the orbit.
+        """
+        pending, m = self._pending, self._pending_n
+        if not pending:
+            return
+        self._pending, self._pending_n = [], 0
         cap = self.window_samples
         if self._ring is None or self._ring.cap != cap:
-            self._ring = RollingWindow(
-                cap, {"t": float, "x": float, "y": float, "p": float, "c": complex, "u": float}
-            )
-        # the shaft angle unwrapped sample by sample, so the window's speed is one difference
-        prev = p[0] if self._last_phase is None else self._last_phase
-        steps = np.mod(np.diff(p, prepend=prev) + math.pi, 2 * math.pi) - math.pi
-        u = self._last_angle + np.cumsum(steps)
-        self._last_phase, self._last_angle = float(p[-1]), float(u[-1])
-        self._ring.append(t=t, x=x, y=y, p=p, c=np.exp(-1j * p), u=u)
-        self._since += len(t)
+            self._ring = RollingWindow(cap, _RING_COLUMNS)
+        real = np.empty((3, m))  # the ring's groups: t, u, r2 ...
+        cplx = np.empty((4, m), dtype=complex)  # ... and c, z, x, y (as x + 0j)
+        np.concatenate([b[0] for b in pending], out=real[0])
+        np.concatenate([b[1] for b in pending], out=cplx[2])
+        np.concatenate([b[2] for b in pending], out=cplx[3])
+        p = np.concatenate([b[3] for b in pending])
+        # np.diff(p, prepend=previous phase), wrapped to [-pi, pi)
+        steps = np.empty(m)
+        steps[0] = p[0] - (p[0] if self._last_phase is None else self._last_phase)
+        np.subtract(p[1:], p[:-1], out=steps[1:])
+        steps += math.pi
+        np.mod(steps, 2 * math.pi, out=steps)
+        steps -= math.pi
+        u, a = real[1], 0
+        for b in pending:  # accumulated block by block, as the blocks came (the same sums)
+            e = a + len(b[0])
+            np.cumsum(steps[a:e], out=u[a:e])
+            u[a:e] += self._last_angle
+            self._last_angle, a = float(u[e - 1]), e
+        self._last_phase = float(p[-1])
+        h, v = probes_to_xy(cplx[2].real, cplx[3].real, self.cfg.x_angle, self.cfg.y_angle)
+        z = cplx[1]
+        z.real, z.imag = h, v
+        np.multiply(h, h, out=real[2])
+        real[2] += v * v
+        np.exp(np.multiply(p, -1j, out=cplx[0]), out=cplx[0])
+        self._ring.append_rows([real, cplx])
 
     def _maybe_report(self) -> Iterator[WindowReport]:
         n, hop = self.window_samples, self.hop_samples
-        if self._ring is None or self._ring.size < n or self._since < hop:
+        held = min(n, self._pending_n + (self._ring.size if self._ring is not None else 0))
+        if held < n or self._since < hop:
             return
+        self._flush()
         new_samples, self._since = self._since, 0
         w = self._ring.view
-        feats, spec = window_features(
-            w("t"), w("x"), w("y"), w("p"), self.sample_rate, self.cfg, w("c"), w("u")
-        )
+        t = w("t")
+        speed = self.cfg.speed if self.cfg.speed is not None else _unwrapped_speed(t, w("u"))
+        z, x, y = w("z"), w("x"), w("y")
+        mom = _moments(x, y, z, w("c"), w("r2") if self.cfg.clearance else None)
+        spec = full_spectrum(z.real, z.imag, self.sample_rate, mean=(mom.mean_h, mom.mean_v), z=z)
+        feats = _features(float(t[-1]), speed, mom, spec, self.cfg)
+        x, y = x.real, y.real
+        gaps = (mom.mean_x, mom.mean_y)
         cand = classify(feats, self.cfg)
         state = self.tracker.update(cand)
         level = STATE_LEVEL[state]
@@ -591,7 +766,7 @@ class PlaneAnalyzer:
                 f"{self.cfg.warn_pk_pk * 1e6:.3g} um",
             )
         det = self.detectors.update(
-            feats, spec, w("x"), w("y"), state.value, new_samples, self._gap, self.cfg.window
+            feats, spec, x, y, state.value, new_samples, self._gap, self.cfg.window, gaps
         )
         self._gap = False
         self.reports += 1

@@ -71,6 +71,15 @@ CLAIMABLE = tuple(sorted({label for _, label in CLAIM_RULES} | set(WHIRL_CLAIMS)
 )
 
 _MAD_SIGMA = 1.4826  # sigma / median absolute deviation of a Gaussian
+#: Orders of the harmonic lines of the rub rule (:func:`harmonic_lines`).
+_HARMONICS = (4.0, 5.0, 0.5, 1.0 / 3.0)
+#: The state a machine detector publishes while active.
+_ACTIVE_STATE = {
+    "vector_1x": "changed",
+    "growth_2x": "grown",
+    "rub": "rub",
+    "centreline": "shifted",
+}
 
 
 @dataclass(frozen=True)
@@ -170,13 +179,15 @@ def harmonic_lines(spec, speed: float) -> tuple[float, float]:
     lo = max(1, int(math.ceil(0.05 * speed / df)))
     hi = min(n - 1, int(math.floor(5 * speed / df)))
     reverse = float(spec.backward[lo : hi + 1].max()) if hi >= lo else 0.0
+    lines = [k for k in (int(round(o * speed / df)) for o in _HARMONICS) if 1 <= k < n - 1]
     total = 0.0
-    for order in (4.0, 5.0, 0.5, 1.0 / 3.0):
-        k = int(round(order * speed / df))
-        if 1 <= k < n - 1:
-            total += float(
-                max(spec.forward[k - 1 : k + 2].max(), spec.backward[k - 1 : k + 2].max())
-            )
+    if lines:
+        # the three bins around every line at once (maxima are exact: the same numbers)
+        near = np.add.outer(lines, (-1, 0, 1))
+        fwd = spec.forward[near].max(axis=1).tolist()
+        bwd = spec.backward[near].max(axis=1).tolist()
+        for f, b in zip(fwd, bwd):
+            total += max(f, b)
     return reverse, total
 
 
@@ -185,18 +196,22 @@ def spike_found(v: np.ndarray, factor: float, floor: float) -> bool:
     if len(v) < 5:
         return False
     d2 = np.abs(v[2:] - 2.0 * v[1:-1] + v[:-2])
-    sigma = _MAD_SIGMA * float(np.median(d2))
     top = float(d2.max())
-    return top > floor and top > factor * sigma
+    if not top > floor:  # the usual case, decided without the median (a sort)
+        return False
+    return top > factor * _MAD_SIGMA * float(np.median(d2))
 
 
 def clipped(v: np.ndarray, fraction: float, min_span: float) -> bool:
     """True when at least ``fraction`` of ``v`` equals its maximum or its minimum (m span)."""
-    if len(v) < 2 or float(np.ptp(v)) <= min_span:
+    if len(v) < 2:
+        return False
+    hi, lo = v.max(), v.min()
+    if float(hi - lo) <= min_span:  # np.ptp(v)
         return False
     n = len(v)
-    top = np.count_nonzero(v == v.max()) / n
-    bottom = np.count_nonzero(v == v.min()) / n
+    top = np.count_nonzero(v == hi) / n
+    bottom = np.count_nonzero(v == lo) / n
     return max(top, bottom) >= fraction
 
 
@@ -265,8 +280,9 @@ class DetectorBank:
         self._last_t = -math.inf
         self._health: dict[str, tuple[float, str]] = {}  # kind -> (until, which probe)
 
-    def _measures(self, feats, spec, x: np.ndarray, y: np.ndarray) -> dict:
+    def _measures(self, feats, spec, x: np.ndarray, y: np.ndarray, gaps) -> dict:
         one_x = max(feats.forward_1x, 1e-300)
+        gap_x, gap_y = (float(np.mean(x)), float(np.mean(y))) if gaps is None else gaps
         reverse, harm = harmonic_lines(spec, feats.speed) if feats.speed > 0 else (0.0, 0.0)
         return {
             "v1x": feats.amp_1x_x * np.exp(-1j * math.radians(feats.phase_1x_x)),
@@ -277,8 +293,8 @@ class DetectorBank:
             "reverse_ratio": reverse / one_x,
             "harmonic": harm,
             "harmonic_ratio": harm / one_x,
-            "gap_x": float(np.mean(x)),
-            "gap_y": float(np.mean(y)),
+            "gap_x": gap_x,
+            "gap_y": gap_y,
             "speed": feats.speed,
         }
 
@@ -295,6 +311,7 @@ class DetectorBank:
         new_samples: int,
         gap: bool,
         window: float,
+        gaps: tuple[float, float] | None = None,
     ) -> Detection:
         """Evaluate every detector on one window and return its statuses and claims.
 
@@ -314,6 +331,8 @@ class DetectorBank:
             A gap in the stream (dropped blocks) since the previous window.
         window : float
             Window length, s (the stream's first sample is ``t_end - window`` at the first call).
+        gaps : (float, float), optional
+            ``(mean(x), mean(y))``, m, if the caller has them already.
         """
         c = self.cfg
         t = feats.t_end
@@ -328,7 +347,7 @@ class DetectorBank:
             # no usable window in the learning time (a gap, a probe fault): learn from now on
             self.t0 = t - c.baseline_start
             rel = c.baseline_start
-        m = self._measures(feats, spec, x, y)
+        m = self._measures(feats, spec, x, y, gaps)
         # -- probe health on the new samples
         k = min(len(x), max(new_samples + 2, 5))
         for probe, v in (("x", x[-k:]), ("y", y[-k:])):
@@ -367,14 +386,8 @@ class DetectorBank:
                 on = latch.on if inhibited else latch.update(cand[name])
                 if on:
                     active.add(name)
-                state = {
-                    "vector_1x": "changed",
-                    "growth_2x": "grown",
-                    "rub": "rub",
-                    "centreline": "shifted",
-                }[name]
                 statuses[name] = DetectorStatus(
-                    name, state if on else "normal", 1 if on else 0, msgs[name]
+                    name, _ACTIVE_STATE[name] if on else "normal", 1 if on else 0, msgs[name]
                 )
         health = self._health_active(t)
         if health:

@@ -24,7 +24,6 @@ from pathlib import Path
 from .bag_reader import BagReader, topics_of
 from .errors import RotorSimError
 from .msgdecode import MessageDecoder
-from .truth_cdr import read_diagnostic_array
 
 TRUTH_TYPE = "diagnostic_msgs/msg/DiagnosticArray"
 COLUMNS = ("start_s", "end_s", "label", "source", "name")
@@ -69,10 +68,7 @@ def read_labels(path: str | Path) -> list[Interval]:
     out: list[Interval] = []
     last = 0.0
     for m in BagReader(path).messages(truth + events):
-        # the type's fixed CDR layout read directly; what that reader declines, by the schema
-        stamp_ns, statuses = read_diagnostic_array(m.data) or dec.diagnostic_array(
-            m.data, m.schema
-        )
+        stamp_ns, statuses = dec.diagnostic_array(m.data, m.schema)
         stamp = stamp_ns * 1e-9
         if m.topic in truth:
             for s in statuses:

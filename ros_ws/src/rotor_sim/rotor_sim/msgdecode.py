@@ -3,18 +3,41 @@
 Each bag carries the ``ros2msg`` definition of every type it holds; decoding
 with that text (not with a copy of our own) reads bags written by anyone,
 including other versions of rotor_sim and rosbag2 itself.
+
+Probe blocks (``sensor_msgs/PointCloud2``, the analyzer's input at 40 per second) have a
+direct parser as well, a tenth of the generic decoder's cost; it takes only what it can read
+exactly as the generic decoder does (little-endian CDR, every length within the message) and
+hands anything else to the generic decoder, so malformed messages fail as they always did.
 """
 
 from __future__ import annotations
 
+import struct
 from typing import Any, Callable
 
+import numpy as np
 from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory
 
 from . import msgdefs
-from .blocks import BlockFormatError, ProbeBlock, stamp_to_ns, unpack
+from .blocks import (
+    FIELD_NAMES,
+    FLOAT64,
+    MAX_BLOCK_SAMPLES,
+    POINT_STEP,
+    BlockFormatError,
+    ProbeBlock,
+    stamp_to_ns,
+    unpack,
+)
 from .errors import RotorSimError
+
+POINT_CLOUD2 = "sensor_msgs/msg/PointCloud2"
+#: The PointFields of a block as the simulator writes them: (name, offset, datatype).
+_CANONICAL_FIELDS = [(n, 8 * i, FLOAT64) for i, n in enumerate(FIELD_NAMES)]
+_U32 = struct.Struct("<I").unpack_from
+_STAMP = struct.Struct("<iI").unpack_from
+_PAIR = struct.Struct("<II").unpack_from
 
 
 class MessageDecodeError(RotorSimError):
@@ -51,25 +74,27 @@ class MessageDecoder:
 
     def probe_block(self, data: bytes, schema: str = "") -> ProbeBlock:
         """A serialized ``sensor_msgs/PointCloud2`` block as arrays (raises BlockFormatError)."""
+        if not schema or schema == msgdefs.definition(POINT_CLOUD2):
+            cloud = _read_point_cloud(data)
+            if cloud is not None:
+                return _block(*cloud)
+        return self.decode_probe_block(data, schema)
+
+    def decode_probe_block(self, data: bytes, schema: str = "") -> ProbeBlock:
+        """:meth:`probe_block` by the generic decoder and ``schema`` (raises BlockFormatError)."""
         try:
-            m = self.decode("sensor_msgs/msg/PointCloud2", data, schema)
+            m = self.decode(POINT_CLOUD2, data, schema)
         except MessageDecodeError as exc:
             raise BlockFormatError(str(exc)) from None
-        pts = unpack(
-            m.data,
+        return _block(
+            stamp_to_ns(m.header.stamp.sec, m.header.stamp.nanosec),
+            m.header.frame_id,
             [(f.name, f.offset, f.datatype) for f in m.fields],
+            m.is_bigendian,
             m.point_step,
             m.width,
             m.height,
-            m.is_bigendian,
-        )
-        return ProbeBlock(
-            stamp_to_ns(m.header.stamp.sec, m.header.stamp.nanosec),
-            pts["t"].copy(),
-            pts["x"].copy(),
-            pts["y"].copy(),
-            pts["phase"].copy(),
-            m.header.frame_id,
+            m.data,
         )
 
     def diagnostics(self, data: bytes, schema: str = "") -> list[dict]:
@@ -80,7 +105,16 @@ class MessageDecoder:
         return self.diagnostic_array(data, schema)[1]
 
     def diagnostic_array(self, data: bytes, schema: str = "") -> tuple[int, list[dict]]:
-        """``(header.stamp in ns, statuses)`` of a serialized ``DiagnosticArray``."""
+        """``(header.stamp in ns, statuses)`` of a serialized ``DiagnosticArray``.
+
+        Read directly (:func:`read_diagnostic_array`: the type's layout is fixed whatever the
+        schema text) or, what that declines, by :meth:`decode_diagnostic_array`.
+        """
+        direct = read_diagnostic_array(data)
+        return direct if direct is not None else self.decode_diagnostic_array(data, schema)
+
+    def decode_diagnostic_array(self, data: bytes, schema: str = "") -> tuple[int, list[dict]]:
+        """:meth:`diagnostic_array` by the generic decoder and ``schema`` (raises its errors)."""
         m = self.decode("diagnostic_msgs/msg/DiagnosticArray", data, schema)
         stamp = stamp_to_ns(m.header.stamp.sec, m.header.stamp.nanosec)
         return stamp, [
@@ -95,3 +129,149 @@ class MessageDecoder:
             }
             for s in m.status
         ]
+
+
+def _block(stamp_ns, frame_id, fields, is_bigendian, point_step, width, height, data):
+    """The :class:`ProbeBlock` of a decoded PointCloud2 (raises BlockFormatError)."""
+    n = width * height
+    if (
+        fields == _CANONICAL_FIELDS
+        and point_step == POINT_STEP
+        and not is_bigendian
+        and 0 <= n <= MAX_BLOCK_SAMPLES
+        and len(data) >= n * POINT_STEP
+    ):
+        # the simulator's layout, which unpack() accepts as it is: the rows are the points
+        rows = np.frombuffer(data, dtype="<f8", count=4 * n).reshape(n, 4).copy()
+        if np.isfinite(rows).all():  # from_points promises finite rows
+            return ProbeBlock.from_points(stamp_ns, rows, frame_id)
+        return ProbeBlock(stamp_ns, *(rows[:, i].copy() for i in range(4)), frame_id)
+    pts = unpack(data, fields, point_step, width, height, is_bigendian)
+    return ProbeBlock(
+        stamp_ns,
+        pts["t"].copy(),
+        pts["x"].copy(),
+        pts["y"].copy(),
+        pts["phase"].copy(),
+        frame_id,
+    )
+
+
+def _read_point_cloud(data: bytes) -> tuple | None:
+    """The fields of a serialized PointCloud2, read as mcap_ros2's CDR reader reads them.
+
+    Returns ``(stamp_ns, frame_id, fields, is_bigendian, point_step, width, height, data)``, or
+    None for anything but little-endian plain CDR whose every string and sequence lies within
+    the message (the generic decoder then decides, with its own error).
+    """
+    end = len(data)
+    if end < 12 or data[0] != 0 or data[1] != 1:
+        return None
+    view = memoryview(data)
+    try:
+        sec, nanosec = _STAMP(data, 4)
+        frame_id, off = _read_string(view, 12, end)
+        off += -off % 4
+        height, width = _PAIR(data, off)
+        count = _U32(data, off + 8)[0]
+        off += 12
+        if count > end:  # each field takes more than a byte: a garbage length
+            return None
+        fields = []
+        for _ in range(count):
+            name, off = _read_string(view, off, end)
+            off += -off % 4
+            offset = _U32(data, off)[0]
+            datatype = data[off + 4]
+            off += 5
+            off += -off % 4 + 4  # PointField.count, unused
+            fields.append((name, offset, datatype))
+        is_bigendian = data[off] != 0
+        off += 1
+        off += -off % 4
+        point_step = _U32(data, off)[0]
+        size = _U32(data, off + 8)[0]  # after row_step
+        off += 12
+        if off + size >= end:  # the points, then is_dense
+            return None
+    except (struct.error, IndexError, UnicodeDecodeError):
+        return None
+    return (
+        stamp_to_ns(sec, nanosec),
+        frame_id,
+        fields,
+        is_bigendian,
+        point_step,
+        width,
+        height,
+        view[off : off + size],
+    )
+
+
+def _read_string(view: memoryview, off: int, end: int) -> tuple[str, int]:
+    # a CDR string: uint32 length counting the terminating NUL, then the bytes
+    off += -off % 4
+    n = _U32(view, off)[0]
+    off += 4
+    if off + n > end:
+        raise IndexError("string beyond the message")
+    return (str(view[off : off + n - 1], "utf-8") if n > 1 else ""), off + n
+
+
+def read_diagnostic_array(data: bytes) -> tuple[int, list[dict]] | None:
+    """``(header.stamp in ns, statuses)`` of a serialized ``DiagnosticArray``, or None.
+
+    The direct reader behind :meth:`MessageDecoder.diagnostic_array` (equal to the generic
+    decoder, tested): a tenth of its cost, which reading a corpus item's labels back spends on
+    every truth message.  None for anything it does not read exactly as the generic decoder
+    would (not little-endian CDR, a length past the end, text that is not UTF-8): the generic
+    decoder then reports what is wrong.
+    """
+    if len(data) < 12 or data[:4] != b"\x00\x01\x00\x00":
+        return None
+    end = len(data)
+    try:
+        sec, nsec = _STAMP(data, 4)
+        off = 12  # buffer offset; CDR alignment counts from 4
+
+        def string(off: int) -> tuple[str, int]:
+            off += -(off - 4) & 3
+            n = _U32(data, off)[0]
+            stop = off + 3 + n
+            if n == 0 or stop >= end or data[stop] != 0:
+                raise ValueError("bad string")
+            return data[off + 4 : stop].decode(), stop + 1
+
+        _, off = string(off)  # frame_id
+        off += -(off - 4) & 3
+        count = _U32(data, off)[0]
+        off += 4
+        if count > end:
+            return None
+        statuses = []
+        for _ in range(count):
+            level = data[off]
+            name, off = string(off + 1)
+            message, off = string(off)
+            hardware_id, off = string(off)
+            off += -(off - 4) & 3
+            nv = _U32(data, off)[0]
+            off += 4
+            if nv > end:
+                return None
+            values = {}
+            for _ in range(nv):
+                key, off = string(off)
+                values[key], off = string(off)
+            statuses.append(
+                {
+                    "level": level,
+                    "name": name,
+                    "message": message,
+                    "hardware_id": hardware_id,
+                    "values": values,
+                }
+            )
+    except (ValueError, IndexError, struct.error, UnicodeDecodeError):
+        return None
+    return sec * 1_000_000_000 + nsec, statuses

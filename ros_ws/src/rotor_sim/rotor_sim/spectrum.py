@@ -10,22 +10,37 @@ whirl: a circular forward orbit of radius ``r`` reads ``r`` at ``+f``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from functools import lru_cache
+from dataclasses import dataclass, field
+from functools import cached_property, lru_cache
 
 import numpy as np
+import scipy.fft
+
+# scipy.fft and numpy.fft are the same pocketfft (identical results); scipy's call costs less.
+_fft = scipy.fft.fft
 
 
 @lru_cache(maxsize=16)
-def _hann(n: int) -> np.ndarray:
+def _hann(n: int) -> tuple[np.ndarray, float, np.ndarray]:
     w = 0.5 - 0.5 * np.cos(2.0 * math.pi * np.arange(n) / n)
     w.setflags(write=False)
-    return w
+    # as complex too: a complex array times w + 0j is a complex product, the one numpy computes
+    # for complex times real anyway (the same values), but without converting w on every call
+    wz = w.astype(complex)
+    wz.setflags(write=False)
+    return w, float(w.sum()), wz
 
 
 def hann(n: int) -> np.ndarray:
     """Periodic Hann window (exact bin-centred tones, coherent gain 0.5); cached, read-only."""
-    return _hann(int(n))
+    return _hann(int(n))[0]
+
+
+@lru_cache(maxsize=16)
+def _bin_frequencies(n: int, sample_rate: float) -> np.ndarray:
+    f = np.arange(n // 2 + 1) * (sample_rate / n)
+    f.setflags(write=False)  # shared by every spectrum of this length and rate
+    return f
 
 
 def fft_friendly(x: np.ndarray) -> np.ndarray:
@@ -89,19 +104,39 @@ class FullSpectrum:
     forward, backward : ndarray
         Full-spectrum amplitude of ``x + i y`` at ``+f`` and ``-f``, m.
     x, y : ndarray
-        One-sided amplitude spectra of ``x`` and ``y``, m.
+        One-sided amplitude spectra of ``x`` and ``y``, m (computed when first asked for: a
+        rolling analyzer reads them only for the spectra it publishes).
+    halves : (ndarray, ndarray) of complex
+        ``Z[k]`` and ``conj(Z[-k])``, ``k = 0 ... n / 2``, of the window-corrected transform
+        ``Z`` of ``x + i y``, m: ``X[k] = (Z[k] + conj(Z[-k])) / 2``, ``Y[k] = (Z[k] -
+        conj(Z[-k])) / 2i``.
     """
 
     frequency: np.ndarray
     forward: np.ndarray
     backward: np.ndarray
-    x: np.ndarray
-    y: np.ndarray
+    halves: tuple[np.ndarray, np.ndarray] = field(repr=False)
 
     @property
     def df(self) -> float:
         """Frequency resolution (bin spacing), Hz."""
         return float(self.frequency[1] - self.frequency[0])
+
+    @cached_property
+    def x(self) -> np.ndarray:
+        """One-sided amplitude spectrum of ``x``, m."""
+        zp, zm = self.halves
+        xs = np.abs(zp + zm)  # 2 |X[k]| / gain: one-sided amplitude
+        xs[0] *= 0.5
+        return xs
+
+    @cached_property
+    def y(self) -> np.ndarray:
+        """One-sided amplitude spectrum of ``y``, m."""
+        zp, zm = self.halves
+        ys = np.abs(zp - zm)
+        ys[0] *= 0.5
+        return ys
 
     def normalized_power(self, which: str) -> np.ndarray:
         """The paper's normalised power spectrum (power / its maximum) of ``x`` or ``y``."""
@@ -111,29 +146,49 @@ class FullSpectrum:
         return p / m if m > 0 else p
 
 
-def full_spectrum(x: np.ndarray, y: np.ndarray, sample_rate: float) -> FullSpectrum:
+def full_spectrum(
+    x: np.ndarray,
+    y: np.ndarray,
+    sample_rate: float,
+    mean: tuple[float, float] | None = None,
+    z: np.ndarray | None = None,
+) -> FullSpectrum:
     """Window-corrected amplitude spectra of ``x``, ``y`` and ``x + i y`` (means removed).
 
     One complex FFT gives all three: with ``Z`` the transform of ``x + i y``,
     ``X[k] = (Z[k] + conj(Z[-k])) / 2`` and ``Y[k] = (Z[k] - conj(Z[-k])) / 2i``.
     ``x, y`` should be the horizontal and vertical positions, so that
     positive frequencies are forward whirl.
+
+    Parameters
+    ----------
+    x, y : ndarray
+        Horizontal and vertical positions, m (equal lengths).
+    sample_rate : float
+        Hz.
+    mean : (float, float), optional
+        ``(x.mean(), y.mean())`` if the caller has them already, m.
+    z : ndarray of complex, optional
+        ``x + 1j * y`` if the caller has it.
     """
     n = len(x)
-    w = hann(n)
-    gain = w.sum()
-    z = np.fft.fft(((x - x.mean()) + 1j * (y - y.mean())) * w) / gain
+    _, gain, wz = _hann(n)
+    mx, my = (x.mean(), y.mean()) if mean is None else mean
+    # ((x - mx) + i (y - my)) w, then its transform in place
+    buf = np.subtract(x + 1j * y if z is None else z, complex(mx, my))
+    np.multiply(buf, wz, out=buf)
+    z = _fft(buf, overwrite_x=True)
+    # z / gain: numpy divides a complex by a real as (re, im) times 1 / gain; so does this,
+    # without the general complex division
+    z.view(np.float64)[:] *= 1.0 / gain
     nh = n // 2 + 1
-    freq = np.arange(nh) * (sample_rate / n)
     zp = z[:nh]
-    zm = np.conj(np.concatenate((z[:1], z[:0:-1]))[:nh])  # conj(Z[-k]): Z[0], Z[n-1], Z[n-2], ...
-    fwd = np.abs(zp)
-    bwd = np.abs(zm)
-    xs = np.abs(zp + zm)  # 2 |X[k]| / gain: one-sided amplitude
-    ys = np.abs(zp - zm)
-    xs[0] *= 0.5
-    ys[0] *= 0.5
-    return FullSpectrum(freq, fwd, bwd, xs, ys)
+    zm = np.empty(nh, dtype=complex)  # conj(Z[-k]): Z[0], Z[n-1], Z[n-2], ...
+    zm[0] = z[0]
+    zm[1:] = z[: n - nh : -1]
+    np.conjugate(zm, out=zm)
+    freq = _bin_frequencies(n, float(sample_rate))
+    return FullSpectrum(freq, np.abs(zp), np.abs(zm), (zp, zm))
 
 
 class KeyphasorProjection:
@@ -152,16 +207,12 @@ class KeyphasorProjection:
     """
 
     def __init__(self, carrier: np.ndarray) -> None:
-        w = hann(len(carrier))
+        _, self._sw, wz = _hann(len(carrier))
         self._carrier = carrier
-        self._sw = float(w.sum())
-        self._wc = {1: w * carrier}
+        self._wc = {1: carrier * wz}
         self._swc: dict[int, complex] = {}
 
     def _weighted(self, order: int) -> tuple[np.ndarray, complex]:
-        if order < 0:
-            wc, swc = self._weighted(-order)
-            return np.conj(wc), swc.conjugate()
         while order not in self._wc:
             top = max(self._wc)
             self._wc[top + 1] = self._wc[top] * self._carrier
@@ -173,7 +224,11 @@ class KeyphasorProjection:
         self, signal: np.ndarray, order: int = 1, real: bool = True, mean: complex | None = None
     ) -> complex:
         """The order-``order`` vector of ``signal`` (in its unit); ``mean`` may pass its mean."""
-        wc, swc = self._weighted(order)
+        wc, swc = self._weighted(abs(order))
         m = signal.mean() if mean is None else mean
-        v = (np.dot(signal, wc) - m * swc) / self._sw
+        if order < 0:  # against conj(w c): vdot conjugates its first argument, without a copy
+            dot, swc = np.vdot(wc, signal), swc.conjugate()
+        else:
+            dot = np.dot(signal, wc)
+        v = (dot - m * swc) / self._sw
         return complex(2.0 * v if real else v)

@@ -24,14 +24,14 @@ The serializer writes what ``rclpy.serialization.serialize_message`` writes (tes
 
 from __future__ import annotations
 
-import functools
 import struct
-from typing import Iterable, Sequence
+from typing import Sequence
 
 import numpy as np
 from numba import njit
 
 from .blocks import ns_to_stamp
+from .msgencode import Status, diagnostic_array
 from .scenario import Event
 from .truth import PLANE_FIELDS, PLANES, Truth
 
@@ -56,125 +56,6 @@ PLANE_KEYS = {
     ]
     for plane in PLANES
 }
-
-Status = tuple[int, str, str, str, Sequence[tuple[str, str]]]
-
-
-_PAD = (b"", b"\0\0\0", b"\0\0", b"\0")  # indexed by offset % 4: bytes to the next multiple of 4
-
-
-@functools.lru_cache(maxsize=4096)
-def _cdr_string(text: str) -> bytes:
-    """A CDR string without its alignment: uint32 length (NUL included), the UTF-8, NUL."""
-    raw = text.encode() + b"\0"
-    return struct.pack("<I", len(raw)) + raw
-
-
-def diagnostic_array(stamp_ns: int, statuses: Iterable[Status], frame_id: str = "") -> bytes:
-    """A serialized ``diagnostic_msgs/DiagnosticArray`` (XCDR1, little endian).
-
-    Parameters
-    ----------
-    stamp_ns : int
-        ``header.stamp``, ns.
-    statuses : iterable of (level, name, message, hardware_id, [(key, value), ...])
-
-    Every primitive is aligned to its size from the end of the 4-byte encapsulation header;
-    strings and sequence lengths are uint32 (4-aligned), the level an octet.  Keys, names and
-    the other strings that repeat from block to block are encoded once (cached).
-    """
-    sec, nsec = ns_to_stamp(stamp_ns)
-    statuses = list(statuses)
-    frame = _cdr_string(frame_id)
-    off = 8 + len(frame)  # bytes since the end of the encapsulation header
-    pad = _PAD[off & 3]
-    parts = [b"\x00\x01\x00\x00", struct.pack("<iI", sec, nsec), frame, pad]
-    parts.append(struct.pack("<I", len(statuses)))
-    off += len(pad) + 4
-    for level, name, message, hardware_id, values in statuses:
-        parts.append(bytes((level,)))
-        off += 1
-        for text in (name, message, hardware_id):
-            enc = _cdr_string(text)
-            pad = _PAD[off & 3]
-            parts += (pad, enc)
-            off += len(pad) + len(enc)
-        pad = _PAD[off & 3]
-        parts += (pad, struct.pack("<I", len(values)))
-        off += len(pad) + 4
-        for key, value in values:
-            enc = _cdr_string(key)
-            pad = _PAD[off & 3]
-            raw = value.encode() + b"\0"
-            off += len(pad) + len(enc)
-            pad2 = _PAD[off & 3]
-            parts += (pad, enc, pad2, struct.pack("<I", len(raw)), raw)
-            off += len(pad2) + 4 + len(raw)
-    return b"".join(parts)
-
-
-_U32 = struct.Struct("<I").unpack_from
-_STAMP = struct.Struct("<iI").unpack_from
-
-
-def read_diagnostic_array(data: bytes) -> tuple[int, list[dict]] | None:
-    """``(header.stamp in ns, statuses)`` of a serialized ``DiagnosticArray``, or None.
-
-    The reader of what :func:`diagnostic_array` writes, in the dict form of
-    :meth:`rotor_sim.msgdecode.MessageDecoder.diagnostic_array` (tested equal on the rig's
-    messages): a tenth of the generic decoder's cost, which reading a corpus item's labels
-    back spends on every truth message.  None for anything it does not read exactly as the
-    generic decoder would (not little-endian CDR, a length past the end, text that is not
-    UTF-8): the caller then decodes it the generic way, which reports what is wrong.
-    """
-    if len(data) < 12 or data[:4] != b"\x00\x01\x00\x00":
-        return None
-    end = len(data)
-    try:
-        sec, nsec = _STAMP(data, 4)
-        off = 12  # buffer offset; CDR alignment counts from 4
-
-        def string(off: int) -> tuple[str, int]:
-            off += -(off - 4) & 3
-            n = _U32(data, off)[0]
-            stop = off + 3 + n
-            if n == 0 or stop >= end or data[stop] != 0:
-                raise ValueError("bad string")
-            return data[off + 4 : stop].decode(), stop + 1
-
-        _, off = string(off)  # frame_id
-        off += -(off - 4) & 3
-        count = _U32(data, off)[0]
-        off += 4
-        if count > end:
-            return None
-        statuses = []
-        for _ in range(count):
-            level = data[off]
-            name, off = string(off + 1)
-            message, off = string(off)
-            hardware_id, off = string(off)
-            off += -(off - 4) & 3
-            nv = _U32(data, off)[0]
-            off += 4
-            if nv > end:
-                return None
-            values = {}
-            for _ in range(nv):
-                key, off = string(off)
-                values[key], off = string(off)
-            statuses.append(
-                {
-                    "level": level,
-                    "name": name,
-                    "message": message,
-                    "hardware_id": hardware_id,
-                    "values": values,
-                }
-            )
-    except (ValueError, IndexError, struct.error, UnicodeDecodeError):
-        return None
-    return sec * 1_000_000_000 + nsec, statuses
 
 
 def _num(v: float) -> str:

@@ -3,6 +3,11 @@
 A thin adapter around :class:`rotor_sim.analysis.PlaneAnalyzer`: blocks in,
 spectra, scalar features and ``/diagnostics`` out.  The same analysis runs
 offline (``python -m rotor_sim analyze``) on arrays and bags.
+
+Cheap by design (it runs beside the simulator, 40 blocks and ~460 messages a second): blocks
+are taken serialized and parsed straight to arrays, the small messages are published as
+serialized bytes (:mod:`rotor_sim.msgencode`; the same bytes rclpy would send), and the node
+is spun by rclpy's EventsExecutor (:data:`RotorSimNode.EXECUTOR`).
 """
 
 from __future__ import annotations
@@ -12,7 +17,7 @@ import math
 import time
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64, String
@@ -21,7 +26,8 @@ from . import ros_common as rc
 from .base import RotorSimNode, StartupError, run_node
 from ..analysis import Level, PlaneAnalyzer, StreamEvent, WindowReport
 from ..analyzer_config import ANALYZER_DEFAULTS, ANALYZER_SETTINGS, AnalyzerConfig
-from ..blocks import BlockFormatError, FRAMES, ns_to_stamp
+from .. import msgencode
+from ..blocks import BlockFormatError, FRAMES
 from ..msgdecode import MessageDecoder
 from ..errors import ParameterError
 
@@ -57,9 +63,13 @@ class AnalyzerNode(RotorSimNode):
     """Subscribes to probes/<plane>, publishes analysis/<plane>/* and /diagnostics."""
 
     NODE_NAME = "analyzer"
+    EXECUTOR = "events"
 
     def __init__(self) -> None:
         super().__init__()
+        # fixed for the node's life; asked of rclpy once, not for every status
+        self._hw = self.get_fully_qualified_name()
+        self._prefix = f"{self.get_name()}: "
         self.params = rc.ParameterSet(self)
         self.params.declare(
             [
@@ -191,11 +201,14 @@ class AnalyzerNode(RotorSimNode):
         for name, pub in st.pub_scalar.items():
             value = getattr(f, name)
             if math.isfinite(value):  # never publish NaN (e.g. eccentricity without a clearance)
-                pub.publish(Float64(data=float(value)))
-        st.pub_state.publish(String(data=rep.state.value))
+                pub.publish(msgencode.float64(value))
+        st.pub_state.publish(msgencode.string(rep.state.value))
         det = rep.detection
         detector_states = tuple(s.state for s in det.statuses) + det.claims
-        st.pub_detections.publish(self._detection_array(plane, det, stamp))
+        # the window's detector statuses, stamped at the window's end (stream time)
+        st.pub_detections.publish(
+            msgencode.diagnostic_array(stamp, self._detector_statuses(plane, det))
+        )
         if detector_states != st.detector_states:
             st.detector_states = detector_states
             self._publish_status(plane)
@@ -207,32 +220,20 @@ class AnalyzerNode(RotorSimNode):
             )
             self._publish_status(plane)
 
-    def _detector_statuses(self, plane: str, det) -> list:
-        """One ``DiagnosticStatus`` per detector, then ``<plane> claims`` (the claimed labels)."""
-        hw = self.get_fully_qualified_name()
+    def _detector_statuses(self, plane: str, det) -> list[tuple]:
+        """One status per detector, then ``<plane> claims`` (the claimed labels).
+
+        Each is ``(level, name, message, hardware_id, values)`` for
+        :func:`rotor_sim.msgencode.diagnostic_array`.
+        """
+        hw, prefix = self._hw, f"{self._prefix}{plane} "
         out = [
-            rc.diagnostic(
-                f"{self.get_name()}: {plane} {s.name}", hw, s.level, s.state, {"detail": s.message}
-            )
-            for s in det.statuses
+            (s.level, prefix + s.name, s.state, hw, [("detail", s.message)]) for s in det.statuses
         ]
         out.append(
-            rc.diagnostic(
-                f"{self.get_name()}: {plane} claims",
-                hw,
-                1 if det.claims else 0,
-                ",".join(det.claims) or "none",
-                {},
-            )
+            (1 if det.claims else 0, prefix + "claims", ",".join(det.claims) or "none", hw, [])
         )
         return out
-
-    def _detection_array(self, plane: str, det, stamp_ns: int) -> DiagnosticArray:
-        """The window's detector statuses, stamped at the window's end (stream time)."""
-        arr = DiagnosticArray()
-        arr.header.stamp.sec, arr.header.stamp.nanosec = ns_to_stamp(stamp_ns)
-        arr.status = self._detector_statuses(plane, det)
-        return arr
 
     def _check_stale(self) -> None:
         now = time.monotonic()
@@ -258,7 +259,7 @@ class AnalyzerNode(RotorSimNode):
             values["candidate"] = st.report.candidate.value
         fault_active = st.event is not None and now < st.event_until
         if st.stale:
-            level = DiagnosticStatus.STALE
+            level = Level.STALE
             message = (
                 f"no usable data on probes/{plane} for more than {self.stale_timeout:g} s"
                 if st.received
@@ -267,35 +268,29 @@ class AnalyzerNode(RotorSimNode):
             if fault_active:  # both: the plane is stale *and* what did arrive was faulty
                 message += f"; stream fault: {st.event.reason}"
         elif st.event is not None and now < st.event_until:
-            level = _diagnostic_level(
-                max(st.event.level, st.report.level if st.report else Level.OK)
-            )
+            level = max(st.event.level, st.report.level if st.report else Level.OK)
             message = st.event.reason
         elif st.report is not None:
-            level, message = _diagnostic_level(st.report.level), st.report.message
+            level, message = st.report.level, st.report.message
         else:
-            level, message = DiagnosticStatus.OK, "waiting for a full window"
+            level, message = Level.OK, "waiting for a full window"
         if st.event is not None:
             values["last_stream_event"] = st.event.reason
-        arr = DiagnosticArray()
-        arr.header.stamp = self.get_clock().now().to_msg()
-        arr.status = [
-            rc.diagnostic(
-                f"{self.get_name()}: {plane}",
-                self.get_fully_qualified_name(),
-                level,
+        # Level has the numbers of DiagnosticStatus.level (OK 0 ... STALE 3)
+        statuses = [
+            (
+                int(level),
+                self._prefix + plane,
                 message,
-                values,
+                self._hw,
+                msgencode.diagnostic_values(values),
             )
         ]
         if st.report is not None and st.report.detection is not None and not st.stale:
-            arr.status += self._detector_statuses(plane, st.report.detection)
-        self.pub_diag.publish(arr)
-
-
-def _diagnostic_level(level: Level) -> bytes:
-    """A core :class:`Level` as the ``DiagnosticStatus.level`` byte (the same numbers)."""
-    return bytes([int(level)])
+            statuses += self._detector_statuses(plane, st.report.detection)
+        self.pub_diag.publish(
+            msgencode.diagnostic_array(self.get_clock().now().nanoseconds, statuses)
+        )
 
 
 @dataclasses.dataclass

@@ -12,6 +12,11 @@ drain, ``close()``, ``destroy_node()``, shutdown -- runs to its end whatever
 signals arrive meanwhile.  It also avoids ``rclpy.spin_until_future_complete``,
 which in rclpy 7.1 adds a done-callback to the future on every iteration (a
 leak of ~10 MB per simulated minute; upstream rclpy issue #1371, PR #1374).
+
+Each node class names the executor it is spun with (:attr:`RotorSimNode.EXECUTOR`): rclpy's
+``SingleThreadedExecutor`` by default, or ``rclpy.experimental.EventsExecutor`` (rclpy >= 7.1.4),
+whose dispatch is in C++: the Python executor rebuilds a wait set of every entity of the node
+on each wake-up, which at 40 messages per second costs more CPU than a node's own work.
 """
 
 from __future__ import annotations
@@ -51,6 +56,8 @@ class RotorSimNode(Node):
     DRAIN_SECONDS : float
         On a stop, keep taking already-received messages for at most this
         long (s) before :meth:`close`; 0 = stop at once.
+    EXECUTOR : str
+        The executor :func:`run_node` spins the node with (:func:`make_executor`).
     done : rclpy.task.Future
         Set (with the exit code) by a node that finishes by itself.
     activity : int
@@ -59,6 +66,7 @@ class RotorSimNode(Node):
 
     NODE_NAME = "rotor_sim"
     DRAIN_SECONDS = 0.0
+    EXECUTOR = "single_threaded"
 
     def __init__(self, **kwargs) -> None:
         super().__init__(self.NODE_NAME, **kwargs)
@@ -86,6 +94,28 @@ class RotorSimNode(Node):
 
     def close(self) -> None:
         """Finish the node's work (files, acknowledgements); called once, before shutdown."""
+
+
+def make_executor(kind: str):
+    """A new executor: ``"single_threaded"`` or ``"events"`` (:data:`EXECUTORS`).
+
+    ``"events"`` is rclpy's EventsExecutor; where this rclpy lacks it (before 7.1.4) it falls
+    back to the SingleThreadedExecutor, which behaves the same, only at a higher CPU cost.
+    """
+    if kind not in EXECUTORS:
+        raise ValueError(f"unknown executor {kind!r} (one of {', '.join(EXECUTORS)})")
+    if kind == "events":
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:
+            pass
+        else:
+            return EventsExecutor()
+    return SingleThreadedExecutor()
+
+
+#: Executor kinds a node may ask for in :attr:`RotorSimNode.EXECUTOR`.
+EXECUTORS = ("single_threaded", "events")
 
 
 def _fatal(name: str, text: str) -> None:
@@ -119,7 +149,7 @@ def run_node(
     code = 0
     node = None
     started = False
-    executor = SingleThreadedExecutor()
+    executor = make_executor(getattr(factory, "EXECUTOR", RotorSimNode.EXECUTOR))
     try:
         try:
             node = factory()
@@ -148,7 +178,7 @@ def run_node(
     sys.exit(code)
 
 
-def _spin(node: RotorSimNode, executor: SingleThreadedExecutor, stop: StopRequest) -> int:
+def _spin(node: RotorSimNode, executor, stop: StopRequest) -> int:
     try:
         while not stop.requested and not node.done.done():
             executor.spin_once(timeout_sec=POLL)

@@ -10,7 +10,6 @@
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass
 from typing import Any, Iterable
 
@@ -23,7 +22,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2, PointField
 
-from .. import blocks, rig_topics
+from .. import blocks, msgencode, rig_topics
 from ..errors import ParameterError
 from .base import StartupError
 
@@ -294,17 +293,10 @@ def diagnostic(
 ) -> DiagnosticStatus:
     """A DiagnosticStatus; floats with 6 significant digits.
 
-    Unknown (non-finite) values are left out, never published as 'nan'.
+    Unknown (non-finite) values are left out, never published as 'nan'
+    (:func:`rotor_sim.msgencode.diagnostic_values`).
     """
-    kv = []
-    for k, v in values.items():
-        if isinstance(v, float):
-            if not math.isfinite(v):
-                continue
-            text = f"{v:.6g}"
-        else:
-            text = str(v)
-        kv.append(KeyValue(key=k, value=text))
+    kv = [KeyValue(key=k, value=text) for k, text in msgencode.diagnostic_values(values)]
     return DiagnosticStatus(
         level=level if isinstance(level, bytes) else bytes([level]),
         name=name,
