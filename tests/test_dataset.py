@@ -247,6 +247,24 @@ def test_interrupted_run_says_incomplete_then_resumes(spec_file, reference, tmp_
     assert tree(out) == tree(reference)
 
 
+def test_items_the_manifest_does_not_list_yet_are_kept(spec_file, reference, tmp_path):
+    """The manifest is rewritten every MANIFEST_INTERVAL s, not per item: after a hard stop
+    (no chance to rewrite it) finished items it does not list are described again from their
+    bytes, not made again."""
+    out = tmp_path / "killed"
+    shutil.copytree(reference, out)
+    doc = json.loads((out / "manifest.json").read_text())
+    doc["items"] = doc["items"][:1]  # the last rewrite before the stop listed one item
+    doc["complete"] = False
+    (out / "manifest.json").write_text(json.dumps(doc, indent=1) + "\n")
+    items = out / "items"
+    kept = {p: (p.stat().st_ino, p.stat().st_mtime_ns) for p in items.rglob("*") if p.is_file()}
+    corpus = dataset.generate(dataset.load_spec(spec_file), out, jobs=1)
+    assert corpus.made == 0
+    assert {p: (p.stat().st_ino, p.stat().st_mtime_ns) for p in kept} == kept
+    assert tree(out) == tree(reference)
+
+
 def _bad(group_changes: dict | None = None, **top) -> dict:
     spec = json.loads(json.dumps(SPEC))
     spec.update(top)

@@ -757,6 +757,13 @@ def generate(
             client.close()
 
 
+#: Rewrite the manifest at most this often while items arrive (s), and once at the end.  Each
+#: rewrite holds every record so far (a corpus of hundreds rewrote a growing file per item,
+#: the client's largest cost); an item installed after the last rewrite is still found by a
+#: resumed run, which describes it again from its bytes instead of making it again.
+MANIFEST_INTERVAL = 2.0
+
+
 def _generate(spec, tasks, seed, out, jobs, client, progress, start, share_disk) -> Corpus:
     previous = _prepare(out, spec, seed)
     items_dir = out / "items"
@@ -793,6 +800,7 @@ def _generate(spec, tasks, seed, out, jobs, client, progress, start, share_disk)
         else:
             runs = _run_inline(todo, partial)
         made_s = 0.0
+        written = time.monotonic()
         try:
             with contextlib.closing(runs):  # stops the workers' pending items on any error
                 for t, res in runs:
@@ -800,13 +808,18 @@ def _generate(spec, tasks, seed, out, jobs, client, progress, start, share_disk)
                     records[t.index] = res.record
                     made_s += t.duration
                     result.made += 1
-                    _write_manifest(out, spec, seed, tasks, records)
+                    if time.monotonic() - written >= MANIFEST_INTERVAL:
+                        _write_manifest(out, spec, seed, tasks, records)
+                        written = time.monotonic()
                     if progress is not None:
                         progress(
                             len(records), len(tasks), done_s + made_s, total_s, made_s / todo_s
                         )
         finally:
-            shutil.rmtree(partial, ignore_errors=True)
+            try:  # every installed item listed, however the loop ended
+                _write_manifest(out, spec, seed, tasks, records)
+            finally:
+                shutil.rmtree(partial, ignore_errors=True)
         result.simulated_s = made_s
     result.items = [records[i] for i in sorted(records)]
     result.wall_s = time.perf_counter() - start
