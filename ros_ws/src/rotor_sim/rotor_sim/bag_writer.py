@@ -105,6 +105,18 @@ class _FileStats:
     count: int = 0
     topic_counts: dict = field(default_factory=dict)
 
+    def add(self, topics, log_time: int) -> None:
+        """Count one message of each of ``topics`` at ``log_time`` (ns)."""
+        self.count += len(topics)
+        for topic in topics:
+            self.topic_counts[topic] = self.topic_counts.get(topic, 0) + 1
+        if self.start is None:
+            self.start = self.end = log_time
+        elif log_time < self.start:
+            self.start = log_time
+        elif log_time > self.end:
+            self.end = log_time
+
 
 class BagWriter:
     """Writes a rosbag2 MCAP bag directory; a context manager that always finishes its files.
@@ -268,14 +280,7 @@ class BagWriter:
             )
         except OSError as exc:
             self._guard_failed(exc)
-        f.count += 1
-        f.topic_counts[topic] = f.topic_counts.get(topic, 0) + 1
-        if f.start is None:
-            f.start = f.end = log_time
-        elif log_time < f.start:
-            f.start = log_time
-        elif log_time > f.end:
-            f.end = log_time
+        f.add((topic,), log_time)
         self.counts[topic] += 1
 
     def write_block(self, messages: Sequence[tuple[str, bytes]], log_time: int) -> None:
@@ -294,17 +299,10 @@ class BagWriter:
             )
         except OSError as exc:
             self._guard_failed(exc)
-        f = self.files[-1]
-        f.count += len(messages)
-        for topic, _ in messages:
-            f.topic_counts[topic] = f.topic_counts.get(topic, 0) + 1
+        topics = [topic for topic, _ in messages]
+        self.files[-1].add(topics, log_time)
+        for topic in topics:
             self.counts[topic] += 1
-        if f.start is None:
-            f.start = f.end = log_time
-        elif log_time < f.start:
-            f.start = log_time
-        elif log_time > f.end:
-            f.end = log_time
 
     def flush(self) -> None:
         """Push completed chunks to the disk (a crash after this loses only the open chunk)."""

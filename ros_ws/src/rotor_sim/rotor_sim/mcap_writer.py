@@ -149,41 +149,9 @@ class McapWriter:
         self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0
     ) -> None:
         """Append one message (times in ns) to the current chunk."""
-        if self._finished:
-            raise McapWriterError("add_message after finish")
-        chunk = self._chunk
-        index = self._index.get(channel_id)
-        if index is None:
-            index = self._index[channel_id] = []
-        index += (log_time, len(chunk))
-        length = _MESSAGE_FIXED + len(data)
-        chunk += _MESSAGE_HEAD.pack(
-            Opcode.MESSAGE, length, channel_id, sequence, log_time, publish_time
-        )
-        chunk += data
-        if self._chunk_messages:
-            if log_time < self._chunk_start:
-                self._chunk_start = log_time
-            if log_time > self._chunk_end:
-                self._chunk_end = log_time
-        else:
-            self._chunk_start = log_time
-            self._chunk_end = max(0, log_time)
-        self._chunk_messages += 1
-        if self._message_count:
-            if log_time < self._start_time:
-                self._start_time = log_time
-        else:
-            self._start_time = log_time
-        if log_time > self._end_time:
-            self._end_time = log_time
-        self._message_count += 1
-        counts = self._channel_counts
-        counts[channel_id] = counts.get(channel_id, 0) + 1
-        if len(chunk) > self._chunk_size:
-            self._finish_chunk()
+        self.add_messages(((channel_id, data),), log_time, publish_time, sequence)
 
-    def add_messages(self, messages, log_time: int, publish_time: int) -> None:
+    def add_messages(self, messages, log_time: int, publish_time: int, sequence: int = 0) -> None:
         """:meth:`add_message` of each ``(channel_id, data)`` of ``messages``, all at the same
         times (ns): the same bytes, less work per message (one block of the rig at a time)."""
         if self._finished:
@@ -207,7 +175,12 @@ class McapWriter:
                 index = self._index[channel_id] = []
             index += (log_time, len(chunk))
             chunk += pack(
-                Opcode.MESSAGE, _MESSAGE_FIXED + len(data), channel_id, 0, log_time, publish_time
+                Opcode.MESSAGE,
+                _MESSAGE_FIXED + len(data),
+                channel_id,
+                sequence,
+                log_time,
+                publish_time,
             )
             chunk += data
             if self._chunk_messages:
