@@ -167,8 +167,10 @@ def test_ctrl_c_twice_to_the_foreground_group(cpu_load, tmp_path, k):
 @pytest.mark.parametrize("k", range(REPEATS))
 def test_timeout_signals_child_then_group(cpu_load, tmp_path, k):
     # --preserve-status: exit with the rig's own code (plain timeout(1) reports 124 for any timed-out command)
+    # the rig must be streaming when timeout(1) fires: under the two busy loops its three nodes
+    # take 7-8 s to start (measured), and once more than 12 s (a cold compiled-code cache)
     run, out = start_rig(
-        tmp_path, k, ["timeout", "--preserve-status", "-s", "INT", str(12 + 0.4 * k)]
+        tmp_path, k, ["timeout", "--preserve-status", "-s", "INT", str(16 + 0.4 * k)]
     )
     assert_clean(run, run.finish(60))
     check_bag(out)
