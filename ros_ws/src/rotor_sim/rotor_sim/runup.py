@@ -411,6 +411,20 @@ def _frequency(track: Track, k: int) -> float | None:
     return f if math.isfinite(f) else None
 
 
+def _leg(track: Track, level: float, t0: float, t1: float):
+    """The windows centred in ``[t0, t1]`` (indices), their amplitudes, and which of those are at
+    or above ``level`` (positions among them)."""
+    idx = np.flatnonzero((track.time >= t0) & (track.time <= t1))
+    amp = track.amplitude[idx]
+    return idx, amp, np.flatnonzero(amp >= level)
+
+
+def _at_window(track: Track, status: str, i: int) -> Crossing:
+    """A crossing at window ``i`` itself (the whirl there already at the leg's first window, or
+    still at its last)."""
+    return Crossing(status, float(track.time[i]), float(track.speed[i]), _frequency(track, i))
+
+
 def appearance(track: Track, level: float, t0: float, t1: float) -> Crossing:
     """First upward crossing of ``level`` by windows centred in ``[t0, t1]``.
 
@@ -423,22 +437,14 @@ def appearance(track: Track, level: float, t0: float, t1: float) -> Crossing:
     t0, t1 : float
         The leg (the ramp up and the hold at the top), s.
     """
-    idx = np.flatnonzero((track.time >= t0) & (track.time <= t1))
+    idx, amp, above = _leg(track, level, t0, t1)
     if len(idx) == 0:
         return Crossing("not_reached")
-    amp = track.amplitude[idx]
-    above = np.flatnonzero(amp >= level)
     if len(above) == 0:
         return Crossing("not_reached", background=float(amp[0]))
     k = int(above[0])
     if k == 0:
-        first = int(idx[0])
-        return Crossing(
-            "present_from_start",
-            float(track.time[first]),
-            float(track.speed[first]),
-            _frequency(track, first),
-        )
+        return _at_window(track, "present_from_start", int(idx[0]))
     t, s = _interpolate(track, int(idx[k - 1]), int(idx[k]), level)
     return Crossing("appeared", t, s, _frequency(track, int(idx[k])), float(amp[0]))
 
@@ -455,19 +461,14 @@ def disappearance(track: Track, level: float, t0: float, t1: float) -> Crossing:
     t0, t1 : float
         The leg (the coast-down and the final hold), s.
     """
-    idx = np.flatnonzero((track.time >= t0) & (track.time <= t1))
+    idx, amp, above = _leg(track, level, t0, t1)
     if len(idx) == 0:
         return Crossing("absent")
-    amp = track.amplitude[idx]
-    above = np.flatnonzero(amp >= level)
     if len(above) == 0:
         return Crossing("absent", background=float(amp[-1]))
     k = int(above[-1])
     if k == len(idx) - 1:
-        last = int(idx[-1])
-        return Crossing(
-            "persists", float(track.time[last]), float(track.speed[last]), _frequency(track, last)
-        )
+        return _at_window(track, "persists", int(idx[-1]))
     t, s = _interpolate(track, int(idx[k]), int(idx[k + 1]), level)
     return Crossing("disappeared", t, s, _frequency(track, int(idx[k])), float(amp[-1]))
 
