@@ -242,6 +242,15 @@ def load_spec(path: str | Path) -> Spec:
     return spec
 
 
+def _check_mapping(raw: Any, allowed: set[str], not_mapping: str, fail) -> None:
+    """Raise ``fail(...)`` unless ``raw`` is a mapping whose keys are all ``allowed``."""
+    if not isinstance(raw, Mapping):
+        raise fail(not_mapping)
+    unknown = sorted(set(map(str, raw)) - allowed)
+    if unknown:
+        raise fail(f"unknown key(s) {unknown}; allowed: {sorted(allowed)}")
+
+
 def parse_spec(data: Any, path: Path | None = None) -> Spec:
     """Validate a spec mapping; ``path`` names it in messages and anchors relative templates."""
     where = str(path) if path is not None else "spec"
@@ -249,11 +258,7 @@ def parse_spec(data: Any, path: Path | None = None) -> Spec:
     def fail(msg: str) -> DatasetError:
         return DatasetError(f"{where}: {msg}")
 
-    if not isinstance(data, Mapping):
-        raise fail("must be a YAML mapping with seed and groups")
-    unknown = sorted(set(map(str, data)) - _SPEC_KEYS)
-    if unknown:
-        raise fail(f"unknown key(s) {unknown}; allowed: {sorted(_SPEC_KEYS)}")
+    _check_mapping(data, _SPEC_KEYS, "must be a YAML mapping with seed and groups", fail)
     try:
         json.dumps(data, allow_nan=False)
     except (TypeError, ValueError) as exc:
@@ -287,11 +292,7 @@ def _group(index: int, raw: Any, base: Path, where: str) -> Group:
     def fail(msg: str) -> DatasetError:
         return DatasetError(f"{where}: {msg}")
 
-    if not isinstance(raw, Mapping):
-        raise fail("must be a mapping with template, count and draw")
-    unknown = sorted(set(map(str, raw)) - _GROUP_KEYS)
-    if unknown:
-        raise fail(f"unknown key(s) {unknown}; allowed: {sorted(_GROUP_KEYS)}")
+    _check_mapping(raw, _GROUP_KEYS, "must be a mapping with template, count and draw", fail)
     if "template" not in raw:
         raise fail("missing 'template' (a scenario name, path or mapping)")
     name, template = _template(raw["template"], raw.get("name"), base, fail)
