@@ -78,8 +78,7 @@ def batched(cfg, count: int) -> tuple[list[tuple], int]:
     end = int(round(cfg.duration * 1e9))
     out, calls = [], 0
     while s.time_ns < end:
-        left = -(-(end - s.time_ns) // cfg.block_ns)
-        blocks = s.next_blocks(min(count, left))
+        blocks = s.next_blocks(count, end)
         calls += 1
         if not blocks:
             break

@@ -13,7 +13,6 @@ messages.  ``/diagnostics`` (a 1 Hz wall-clock status of the live node) is not p
 from __future__ import annotations
 
 import logging
-import math
 from pathlib import Path
 from typing import Callable
 
@@ -87,8 +86,7 @@ def write_bag(
         for key, t in TOPICS.items():
             writer.add_topic(TopicInfo(names[key], t.type, (t.qos,)))
         while stream.time_ns < end_ns and error is None:
-            left = math.ceil((end_ns - stream.time_ns) / cfg.block_ns)
-            blocks = stream.next_blocks(min(BATCH_BLOCKS, max(1, left)))
+            blocks = stream.next_blocks(BATCH_BLOCKS, end_ns)
             if not blocks:
                 break
             for block in blocks:

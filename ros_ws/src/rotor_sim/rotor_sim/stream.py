@@ -235,8 +235,10 @@ class RigStream:
             return None
         return self._block(t, state, theta, omega, edges, self.sim.error)
 
-    def next_blocks(self, count: int) -> list[RigBlock]:
+    def next_blocks(self, count: int, end_ns: int | None = None) -> list[RigBlock]:
         """The next ``count`` blocks at once, or fewer; ``[]`` once the model has stopped.
+
+        With ``end_ns`` (stream time, ns), no more blocks than it takes to reach it (at least one).
 
         The blocks :meth:`next_block` would give, bit for bit (tested), from one integration
         call instead of ``count``: what an offline writer or a run at time_scale 0 wants.  A batch
@@ -246,6 +248,9 @@ class RigStream:
         """
         if self.sim.error is not None:
             return []
+        if end_ns is not None:
+            block_ns = self.samples_per_block * self.sample_period * 1e9
+            count = min(count, max(1, math.ceil((end_ns - self._next_ns) / block_ns - 1e-9)))
         edges = self.runner.apply_due(self.sim) if self.runner is not None else []
         steps = self.samples_per_block * self.stride
         if (

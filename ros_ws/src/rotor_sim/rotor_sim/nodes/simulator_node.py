@@ -289,10 +289,8 @@ class SimulatorNode(RotorSimNode):
             return False
         if self.stop is not None and self.stop.requested:  # SIGINT/SIGTERM: stop between blocks
             return False
-        if self.duration:
-            left = math.ceil((self.duration - self.stream.time) * 1e9 / self.block_ns - 1e-9)
-            count = min(count, max(1, left))
-        blocks = self.stream.next_blocks(count)
+        end_ns = int(round(self.duration * 1e9)) if self.duration else None
+        blocks = self.stream.next_blocks(count, end_ns)
         if not blocks:
             return False
         for block in blocks:
