@@ -31,7 +31,7 @@ import numpy as np
 from numba import njit
 
 from .blocks import ns_to_stamp
-from .msgencode import Status, diagnostic_array
+from .msgencode import CDR_LE, Status, diagnostic_array
 from .scenario import Event
 from .truth import PLANE_FIELDS, PLANES, Truth
 
@@ -78,10 +78,8 @@ NUMBER_FORMAT = "%+.9e"
 _NUMBER_WIDTH = 16
 _SLOT = "\x01" * _NUMBER_WIDTH  # placeholder while a template is laid out
 _TEMPLATES: dict[tuple, bytes] = {}
-#: The encapsulation header (CDR little endian: bytes 00 01 00 00) and header.stamp (int32 s,
-#: uint32 ns).
-_STAMPED = struct.Struct("<IiI")
-_CDR_LE = 0x100
+#: The encapsulation header and header.stamp (int32 s, uint32 ns) in front of a template.
+_STAMPED = struct.Struct("<4siI")
 _MAX_TEMPLATES = 256
 
 
@@ -139,7 +137,7 @@ def truth_message(
     numbers[:4] = (truth.speed, truth.eccentricity, truth.attitude, truth.contact_force)
     numbers[4:] = truth.values.ravel()
     sec, nsec = ns_to_stamp(stamp_ns)
-    return _STAMPED.pack(_CDR_LE, sec, nsec) + template % _fixed_width(numbers)
+    return _STAMPED.pack(CDR_LE, sec, nsec) + template % _fixed_width(numbers)
 
 
 def _truth_template(regime, scenario, active, ends, offset, hardware_id, contact) -> bytes:
