@@ -173,22 +173,37 @@ class ProbePair:
         bool
             False if any value written is not finite (the caller must not send it).
         """
+        return self.read_blocks(x, y, theta, t, max(1, np.shape(x)[0]), out)
+
+    def read_blocks(
+        self,
+        x: np.ndarray,
+        y: np.ndarray,
+        theta: np.ndarray,
+        t: np.ndarray,
+        block: int,
+        out: np.ndarray,
+    ) -> bool:
+        """:meth:`read_points` of consecutive blocks of ``block`` samples in one compiled pass.
+
+        ``len(x)`` must be a multiple of ``block``; each block's times count from its own first
+        sample.  The rows, noise included, are those of one :meth:`read_points` call per block,
+        bit for bit: the noise is drawn as before, a block's X then its Y, block after block.
+        """
         c = self.config
+        n = np.shape(x)[0]
         if c.noise_rms:
-            # drawn X first, then Y, one block at a time: the same stream as ever
-            n = np.shape(x)[0]
-            noise_x = self._rng.normal(0.0, c.noise_rms, size=n)
-            noise_y = self._rng.normal(0.0, c.noise_rms, size=n)
+            noise = self._rng.normal(0.0, c.noise_rms, size=(n // block, 2, block))
         else:
-            noise_x = noise_y = _NO_NOISE
-        return _probe_points(x, y, theta, t, *self._geometry, noise_x, noise_y, out)
+            noise = _NO_NOISE
+        return _probe_points(x, y, theta, t, block, *self._geometry, noise, out)
 
     def to_model_axes(self, px: np.ndarray, py: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Invert the ideal probe geometry: readings back to model x, y (m)."""
         return probes_to_xy(px, py, self.config.x_angle, self.config.y_angle)
 
 
-_NO_NOISE = np.empty(0)
+_NO_NOISE = np.empty((0, 2, 1))
 _TWO_PI = 2.0 * math.pi
 # 2 pi split into its top 26 significant bits and the rest (Cody-Waite): for a whole k below
 # 2**26, k * _TWO_PI_HI and k * _TWO_PI_LO are exact products, theta - k * _TWO_PI_HI is exact,
@@ -230,6 +245,7 @@ def _probe_points(
     y,
     theta,
     t,
+    block,
     ax,
     ay,
     bx,
@@ -239,19 +255,24 @@ def _probe_points(
     runout_phase,
     px_theta,
     py_theta,
-    noise_x,
-    noise_y,
+    noise,
     out,
 ):
-    """Kernel of :meth:`ProbePair.read_points` (angles in rad, lengths in m).
+    """Kernel of :meth:`ProbePair.read_blocks` (angles in rad, lengths in m).
 
     ``px_theta``/``py_theta`` are the shaft angles at which the runout high spot passes each
-    probe (CCW from -y, like theta); empty noise arrays mean no noise.
+    probe (CCW from -y, like theta); ``noise`` is ``(blocks, 2, block)`` (X, Y) or empty (none).
     """
-    noisy = noise_x.shape[0] > 0
-    t0 = t[0] if t.shape[0] else 0.0
+    noisy = noise.shape[0] > 0
+    t0 = 0.0
     finite = True
+    j = block  # index within the block
+    b = -1
     for i in range(x.shape[0]):
+        if j == block:
+            j = 0
+            b += 1
+            t0 = t[i]
         rx = x[i] * ax + y[i] * ay
         ry = x[i] * bx + y[i] * by
         if gap != 0.0:
@@ -261,8 +282,9 @@ def _probe_points(
             rx = rx + runout * math.cos(theta[i] - runout_phase - px_theta)
             ry = ry + runout * math.cos(theta[i] - runout_phase - py_theta)
         if noisy:
-            rx = rx + noise_x[i]
-            ry = ry + noise_y[i]
+            rx = rx + noise[b, 0, j]
+            ry = ry + noise[b, 1, j]
+        j += 1
         ph = wrap_phase(theta[i])
         ti = t[i] - t0
         out[i, 0] = ti

@@ -270,8 +270,31 @@ class RigStream:
         short = m % n != 0  # the journal reached the wall inside the last block
         if self.runner is not None and (short or self.sim.error is None):
             edges = self.runner.apply_due(self.sim)
+        whole = m - m % n
+        # the probe pass and the truth of the whole blocks in one compiled call each (the same
+        # rows and truths as block by block); a plane with sensor faults goes block by block
+        points, truths = {}, []
+        if whole and not self.sensor_faults.events:
+            for plane in PLANES:
+                cx, cy = _PLANE_COLUMNS[plane]
+                pts = np.empty((whole, 4))
+                if not self.probes[plane].read_blocks(
+                    s.state[:whole, cx], s.state[:whole, cy], s.theta[:whole], s.t[:whole], n, pts
+                ):
+                    self._not_finite(plane)
+                points[plane] = pts
+        if whole and self.truth is not None:
+            truths = self.truth.evaluate_blocks(
+                s.t[:whole],
+                s.state[:whole],
+                s.theta[:whole],
+                s.omega[:whole],
+                n,
+                self.sim.params,
+                self.sim.packed,
+            )
         blocks = []
-        for start in range(0, m, n):
+        for i, start in enumerate(range(0, m, n)):
             stop = min(start + n, m)
             last = stop == m
             blocks.append(
@@ -282,6 +305,10 @@ class RigStream:
                     s.omega[start:stop],
                     edges if last else [],
                     self.sim.error if last and short else None,
+                    {plane: pts[start:stop] for plane, pts in points.items()}
+                    if stop <= whole
+                    else None,
+                    truths[i] if stop <= whole and truths else None,
                 )
             )
         return blocks
@@ -294,28 +321,33 @@ class RigStream:
         omega: np.ndarray,
         edges: list[Edge],
         error: SimulationError | None,
+        points: dict[str, np.ndarray] | None = None,
+        truth: Truth | None = None,
     ) -> RigBlock:
-        """Probe readings, truth and stamps of the model samples of one block."""
+        """Probe readings, truth and stamps of the model samples of one block.
+
+        ``points`` (per plane) and ``truth`` are the block's probe rows and truth when a batch
+        already worked them out; the rest is done here.
+        """
         stamp_ns = self._offset_ns + self._ns(t[0])
         planes = {}
         for plane in PLANES:
-            cx, cy = _PLANE_COLUMNS[plane]
-            pts = np.empty((t.size, 4))
-            probe = self.probes[plane]
-            finite = probe.read_points(state[:, cx], state[:, cy], theta, t, pts)
-            if self.sensor_faults.events:
-                if not self.sensor_faults.apply(
-                    plane, pts, t, theta, probe.config, self.sample_period
-                ):
-                    continue  # lost to a dropout: the stream shows a gap
-                finite = finite and bool(np.isfinite(pts).all())  # re-checked after the faults
-            if not finite:
-                raise SimulationError(
-                    self.sim.time, self.sim.eccentricity, f"non-finite {plane} probe reading"
-                )
+            pts = points.get(plane) if points else None
+            if pts is None:
+                cx, cy = _PLANE_COLUMNS[plane]
+                pts = np.empty((t.size, 4))
+                probe = self.probes[plane]
+                finite = probe.read_points(state[:, cx], state[:, cy], theta, t, pts)
+                if self.sensor_faults.events:
+                    if not self.sensor_faults.apply(
+                        plane, pts, t, theta, probe.config, self.sample_period
+                    ):
+                        continue  # lost to a dropout: the stream shows a gap
+                    finite = finite and bool(np.isfinite(pts).all())  # re-checked after faults
+                if not finite:
+                    self._not_finite(plane)
             planes[plane] = ProbeBlock.from_points(stamp_ns, pts, plane)
-        truth = None
-        if self.truth is not None:
+        if truth is None and self.truth is not None:
             truth = self.truth.evaluate(t, state, theta, omega, self.sim.params, self.sim.packed)
         self.samples_emitted += t.size
         self.blocks_emitted += 1
@@ -335,6 +367,11 @@ class RigStream:
             edges=edges,
             active=self.runner.active(float(t[-1])) if self.runner is not None else [],
             error=error,
+        )
+
+    def _not_finite(self, plane: str) -> None:
+        raise SimulationError(
+            self.sim.time, self.sim.eccentricity, f"non-finite {plane} probe reading"
         )
 
     def _advance(self, n_steps: int, edges: list[Edge]) -> list[Samples]:

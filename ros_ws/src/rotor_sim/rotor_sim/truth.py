@@ -318,14 +318,28 @@ class TruthEvaluator:
         packed: np.ndarray,
     ) -> Truth:
         """The truth of a block of noise-free samples (model time s, state SI, theta rad)."""
-        speed = float(omega[-1]) / (2 * math.pi)
-        values = np.empty((2, _NF))
+        return self.evaluate_blocks(t, state, theta, omega, len(t), params, packed)[0]
+
+    def evaluate_blocks(
+        self,
+        t: np.ndarray,
+        state: np.ndarray,
+        theta: np.ndarray,
+        omega: np.ndarray,
+        block: int,
+        params: RotorParams,
+        packed: np.ndarray,
+    ) -> list[Truth]:
+        """:meth:`evaluate` of consecutive blocks of ``block`` samples, in one compiled call.
+
+        ``len(t)`` must be a multiple of ``block``.  The truths are those of one
+        :meth:`evaluate` per block, bit for bit (the same kernel, block after block).
+        """
+        starts = range(0, len(t), block)
         # at least SAMPLES_PER_REV samples per revolution (all of them at low speed)
-        period = (t[-1] - t[0]) / (len(t) - 1) if len(t) > 1 else 1.0
-        every = max(
-            1, int(2 * math.pi / (max(abs(float(omega[-1])), 1e-9) * period) // SAMPLES_PER_REV)
-        )
-        _truth_update(
+        every = np.array([_every(t[s : s + block], float(omega[s + block - 1])) for s in starts])
+        values = np.empty((len(every), 2, _NF))
+        _truth_blocks(
             self._ring_t,
             self._ring_g,
             self._ring_b,
@@ -336,13 +350,26 @@ class TruthEvaluator:
             state,
             self._axes,
             every,
+            block,
             values,
         )
-        self._pos = (self._pos + 1) % self._cap
+        self._pos = (self._pos + len(every)) % self._cap
+        return [
+            self._truth(
+                values[i], t[s + block - 1], state[s : s + block], omega, s, block, params, packed
+            )
+            for i, s in enumerate(starts)
+        ]
+
+    @staticmethod
+    def _truth(values, t_last, state, omega, start, block, params, packed) -> Truth:
+        """The block's :class:`Truth` from its fitted ``values`` (the regime, the contact)."""
+        w = float(omega[start + block - 1])
+        speed = w / (2 * math.pi)
         contact = 0.0
         if params.rub_clearance > 0.0:
-            forces = np.empty((len(t), 2))
-            model.contact_forces(state, omega, packed, forces)
+            forces = np.empty((block, 2))
+            model.contact_forces(state, omega[start : start + block], packed, forces)
             contact = float(forces[:, 0].max())
         xj, yj = float(state[-1, 4]), float(state[-1, 5])
         jv = values[1]
@@ -353,7 +380,7 @@ class TruthEvaluator:
             speed,
             params.natural_frequency,
             values[0, 10] / params.unbalance if params.unbalance > 0 else 0.0,
-            float(t[-1]) >= SETTLE_TIME,
+            float(t_last) >= SETTLE_TIME,
         )
         return Truth(
             regime=regime,
@@ -363,6 +390,38 @@ class TruthEvaluator:
             contact_force=contact,
             values=values,
         )
+
+
+def _every(t: np.ndarray, omega: float) -> int:
+    """The fit's sample step for a block at times ``t`` (s) ending at speed ``omega`` (rad/s)."""
+    period = (t[-1] - t[0]) / (len(t) - 1) if len(t) > 1 else 1.0
+    return max(1, int(2 * math.pi / (max(abs(omega), 1e-9) * period) // SAMPLES_PER_REV))
+
+
+@njit(cache=True)
+def _truth_blocks(ring_t, ring_g, ring_b, ring_zz, pos, theta, t, state, axes, every, block, out):
+    """:func:`_truth_update` of consecutive blocks of ``block`` samples, ``every[i]`` for the i-th.
+
+    Ring slot after ring slot from ``pos``; ``out`` is ``(blocks, 2, len(PLANE_FIELDS))``.
+    """
+    cap = ring_t.shape[0]
+    for i in range(every.shape[0]):
+        s = i * block
+        e = s + block
+        _truth_update(
+            ring_t,
+            ring_g,
+            ring_b,
+            ring_zz,
+            pos,
+            theta[s:e],
+            t[s:e],
+            state[s:e],
+            axes,
+            every[i],
+            out[i],
+        )
+        pos = (pos + 1) % cap
 
 
 def classify(
