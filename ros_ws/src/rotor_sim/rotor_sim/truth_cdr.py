@@ -30,6 +30,7 @@ from typing import Sequence
 import numpy as np
 from numba import njit
 
+from . import numtext
 from .blocks import ns_to_stamp
 from .msgencode import CDR_LE, Status, diagnostic_array
 from .scenario import Event
@@ -73,11 +74,12 @@ def _event_values(e: Event, end: float | None, offset: float) -> list[tuple[str,
 #: The per-block numbers are written as ``%+.9e``: 10 significant digits (relative 5e-11, far
 #: below anything an estimate is judged by; the probe topics carry the exact samples) in a fixed
 #: 16 characters, so the message's layout depends only on its strings and is built once per
-#: (regime, scenario, active events); each block then fills in its numbers.
+#: (regime, scenario, active events); each block then fills in its numbers, by compiled code
+#: that writes what ``%`` would (:mod:`rotor_sim.numtext`).
 NUMBER_FORMAT = "%+.9e"
-_NUMBER_WIDTH = 16
+_NUMBER_WIDTH = numtext.WIDTH
 _SLOT = "\x01" * _NUMBER_WIDTH  # placeholder while a template is laid out
-_TEMPLATES: dict[tuple, bytes] = {}
+_TEMPLATES: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 #: The encapsulation header and header.stamp (int32 s, uint32 ns) in front of a template.
 _STAMPED = struct.Struct("<4siI")
 _MAX_TEMPLATES = 256
@@ -93,12 +95,12 @@ def _printable(v):
     return True
 
 
-def _fixed_width(v: np.ndarray) -> tuple:
+def _fixed_width(v: np.ndarray) -> np.ndarray:
     """``v`` within the range NUMBER_FORMAT prints in its fixed width (2-digit exponents)."""
     if not _printable(v):
         a = np.abs(v)
         v = np.clip(np.where(a >= 1e-99, v, 0.0), -9.99e98, 9.99e98)  # NaN -> 0 too
-    return tuple(v.tolist())
+    return v
 
 
 def truth_message(
@@ -136,12 +138,17 @@ def truth_message(
     numbers = np.empty(4 + truth.values.size)
     numbers[:4] = (truth.speed, truth.eccentricity, truth.attitude, truth.contact_force)
     numbers[4:] = truth.values.ravel()
+    laid_out, slots = template
+    buf = laid_out.copy()
+    numtext.format_into(buf, slots, _fixed_width(numbers))
     sec, nsec = ns_to_stamp(stamp_ns)
-    return _STAMPED.pack(CDR_LE, sec, nsec) + template % _fixed_width(numbers)
+    return _STAMPED.pack(CDR_LE, sec, nsec) + buf.tobytes()
 
 
-def _truth_template(regime, scenario, active, ends, offset, hardware_id, contact) -> bytes:
-    """The message after its stamp, with a ``%+.16e`` slot for each number of a block."""
+def _truth_template(
+    regime, scenario, active, ends, offset, hardware_id, contact
+) -> tuple[np.ndarray, np.ndarray]:
+    """The message after its stamp (uint8) and where each number of a block goes in it."""
     values = [
         ("regime", regime),
         ("scenario", scenario),
@@ -166,7 +173,11 @@ def _truth_template(regime, scenario, active, ends, offset, hardware_id, contact
             )
         )
     laid_out = diagnostic_array(0, statuses)[12:]  # after encapsulation header and stamp
-    return laid_out.replace(b"%", b"%%").replace(_SLOT.encode(), NUMBER_FORMAT.encode())
+    slots, at = [], -1
+    while (at := laid_out.find(_SLOT.encode(), at + 1)) >= 0:
+        slots.append(at)
+        at += _NUMBER_WIDTH - 1
+    return np.frombuffer(laid_out, np.uint8).copy(), np.array(slots, np.int64)
 
 
 def events_message(
