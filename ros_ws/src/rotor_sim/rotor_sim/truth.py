@@ -195,17 +195,20 @@ def _truth_update(ring_t, ring_g, ring_b, ring_zz, pos, theta, t, state, axes, e
     t = t[::every]
     n = theta.shape[0]
     cap = ring_t.shape[0]
-    carrier = np.empty(n, np.complex128)
+    # e^{i k theta}, k = 1..3, per sample: the fit's sums need them, and the residual again
+    powers = np.empty((n, 3), np.complex128)
     g = np.zeros(2 * _MAXD + 1, np.complex128)
     b = np.zeros((2, _NO), np.complex128)
     zz = np.zeros(2)
     pw = np.empty(_MAXD + 1, np.complex128)
     for i in range(n):
         c1 = complex(math.cos(theta[i]), math.sin(theta[i]))
-        carrier[i] = c1
         pw[0] = 1.0
         for k in range(1, _MAXD + 1):
             pw[k] = pw[k - 1] * c1
+        powers[i, 0] = pw[1]
+        powers[i, 1] = pw[2]
+        powers[i, 2] = pw[3]
         g[_MAXD] += 1.0
         for k in range(1, _MAXD + 1):
             g[_MAXD + k] += pw[k]
@@ -236,43 +239,45 @@ def _truth_update(ring_t, ring_g, ring_b, ring_zz, pos, theta, t, state, axes, e
         tg += ring_g[k]
         tb += ring_b[k]
         tzz += ring_zz[k]
-    coef = np.empty(_NO, np.complex128)
+    coef = np.empty((2, _NO), np.complex128)
     span = t[n - 1] - t[0] if n > 1 else 0.0
+    rms = np.empty(2)
     for p in range(2):
-        _solve(tg, tb[p], coef)
+        _solve(tg, tb[p], coef[p])
         explained = 0.0
         for k in range(_NO):
-            explained += (coef[k].conjugate() * tb[p, k]).real
-        rms = math.sqrt(max(0.0, tzz[p] - explained) / max(tg[_MAXD].real, 1.0))
-        turn = 0.0
-        prev = 0j
-        for i in range(n):
-            c1 = carrier[i]
-            fit = coef[0]
-            ck = 1.0 + 0j
+            explained += (coef[p, k].conjugate() * tb[p, k]).real
+        rms[p] = math.sqrt(max(0.0, tzz[p] - explained) / max(tg[_MAXD].real, 1.0))
+    # the residual's mean angular rate, both planes in one pass over the samples
+    turn = np.zeros(2)
+    prev = np.zeros(2, np.complex128)
+    for i in range(n):
+        for p in range(2):
+            fit = coef[p, 0]
             for order in range(1, 4):
-                ck = ck * c1
-                fit += coef[2 * order - 1] * ck + coef[2 * order] * ck.conjugate()
+                ck = powers[i, order - 1]
+                fit += coef[p, 2 * order - 1] * ck + coef[p, 2 * order] * ck.conjugate()
             r = complex(state[i, 4 * p], state[i, 2 + 3 * p]) - fit
             if i > 0:
-                w = r * prev.conjugate()
-                turn += math.atan2(w.imag, w.real)
-            prev = r
+                w = r * prev[p].conjugate()
+                turn[p] += math.atan2(w.imag, w.real)
+            prev[p] = r
+    for p in range(2):
         o = out[p]
-        o[0] = coef[0].real
-        o[1] = coef[0].imag
+        o[0] = coef[p, 0].real
+        o[1] = coef[p, 0].imag
         for j in range(2):
             nv = axes[p, j]
             for order in range(2):
-                a = coef[1 + 2 * order]
-                bb = coef[2 + 2 * order]
+                a = coef[p, 1 + 2 * order]
+                bb = coef[p, 2 + 2 * order]
                 ph = nv.conjugate() * a + nv * bb.conjugate()
                 o[2 + 4 * order + j] = abs(ph)
                 o[4 + 4 * order + j] = (-math.degrees(math.atan2(ph.imag, ph.real))) % 360.0
-        o[10] = abs(coef[1])
-        o[11] = abs(coef[2])
-        o[12] = rms
-        o[13] = turn / (2.0 * math.pi * span) if span > 0.0 else 0.0
+        o[10] = abs(coef[p, 1])
+        o[11] = abs(coef[p, 2])
+        o[12] = rms[p]
+        o[13] = turn[p] / (2.0 * math.pi * span) if span > 0.0 else 0.0
 
 
 class TruthEvaluator:
