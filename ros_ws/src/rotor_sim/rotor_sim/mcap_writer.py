@@ -83,7 +83,10 @@ class McapWriter:
         self._channels: list[Channel] = []
         self._chunk_indexes: list[ChunkIndex] = []
         self._metadata_indexes: list[MetadataIndex] = []
-        self._chunk = bytearray()
+        # The open chunk's records are buf[:pos]: one buffer, reused chunk after chunk, so that a
+        # chunk's megabyte is neither reallocated as it grows nor faulted in afresh each time.
+        self._buf = bytearray(min(self._chunk_size, 1 << 24) + (1 << 16))
+        self._pos = 0
         # per channel, in order of first message in the chunk: [log_time, offset, ...]
         self._index: dict[int, list[int]] = {}
         self._chunk_messages = 0
@@ -102,10 +105,19 @@ class McapWriter:
         record.write(rb)
         self._stream.write(rb.end())
 
+    def _room(self, end: int) -> None:
+        """Make the chunk buffer at least ``end`` bytes long (a record larger than the room)."""
+        if end > len(self._buf):  # at least doubled: a growing chunk is not copied per record
+            self._buf.extend(bytes(max(end - len(self._buf), len(self._buf))))
+
     def _into_chunk(self, record) -> None:
         rb = RecordBuilder()
         record.write(rb)
-        self._chunk += rb.end()
+        raw = rb.end()
+        end = self._pos + len(raw)
+        self._room(end)
+        self._buf[self._pos : end] = raw
+        self._pos = end
         self._maybe_finish_chunk()
 
     def start(self, profile: str = "", library: str = "") -> None:
@@ -167,14 +179,21 @@ class McapWriter:
             self._end_time = log_time
         self._message_count += len(messages)
         counts = self._channel_counts
-        pack = _MESSAGE_HEAD.pack
+        pack_into = _MESSAGE_HEAD.pack_into
+        head = _MESSAGE_HEAD.size
+        buf = self._buf
+        pos = self._pos
         for channel_id, data in messages:
-            chunk = self._chunk
             index = self._index.get(channel_id)
             if index is None:
                 index = self._index[channel_id] = []
-            index += (log_time, len(chunk))
-            chunk += pack(
+            index += (log_time, pos)
+            end = pos + head + len(data)
+            if end > len(buf):
+                self._room(end)
+            pack_into(
+                buf,
+                pos,
                 Opcode.MESSAGE,
                 _MESSAGE_FIXED + len(data),
                 channel_id,
@@ -182,7 +201,8 @@ class McapWriter:
                 log_time,
                 publish_time,
             )
-            chunk += data
+            buf[pos + head : end] = data
+            pos = end
             if self._chunk_messages:
                 if log_time < self._chunk_start:
                     self._chunk_start = log_time
@@ -193,66 +213,72 @@ class McapWriter:
                 self._chunk_end = max(0, log_time)
             self._chunk_messages += 1
             counts[channel_id] = counts.get(channel_id, 0) + 1
-            if len(chunk) > self._chunk_size:
+            if pos > self._chunk_size:
+                self._pos = pos
                 self._finish_chunk()
+                pos = 0
+        self._pos = pos
 
     # -- chunks and the summary ------------------------------------------------------------
     def _maybe_finish_chunk(self) -> None:
-        if len(self._chunk) > self._chunk_size:
+        if self._pos > self._chunk_size:
             self._finish_chunk()
 
     def _finish_chunk(self) -> None:
         if self._chunk_messages == 0:
             return  # schemas and channels stay for the next chunk, as the library does
         self._chunk_count += 1
-        data = self._chunk
-        compress = COMPRESSORS[self._compression]
-        compressed = compress(data) if compress is not None else data
-        # The Chunk record (as mcap.records.Chunk writes it), its header packed here so that the
-        # chunk's megabyte goes to the file without the three copies a RecordBuilder makes.
-        name = self._compression.encode()
-        head = (
-            _CHUNK_HEAD.pack(
-                Opcode.CHUNK,
-                _CHUNK_FIXED + len(name) + len(compressed),
-                self._chunk_start,
-                self._chunk_end,
-                len(data),
-                _crc32(data),
-                len(name),
+        data = memoryview(self._buf)[: self._pos]  # the buffer is reused: released below
+        try:
+            compress = COMPRESSORS[self._compression]
+            compressed = compress(data) if compress is not None else data
+            # The Chunk record (as mcap.records.Chunk writes it), its header packed here so that
+            # the chunk's megabyte goes to the file without the copies a RecordBuilder makes.
+            name = self._compression.encode()
+            head = (
+                _CHUNK_HEAD.pack(
+                    Opcode.CHUNK,
+                    _CHUNK_FIXED + len(name) + len(compressed),
+                    self._chunk_start,
+                    self._chunk_end,
+                    len(data),
+                    _crc32(data),
+                    len(name),
+                )
+                + name
+                + struct.pack("<Q", len(compressed))
             )
-            + name
-            + struct.pack("<Q", len(compressed))
-        )
-        start = self._stream.tell()
-        self._stream.write(head)
-        self._stream.write(compressed)
-        index_start = start + len(head) + len(compressed)
-        offsets = {}
-        parts = []
-        at = index_start
-        for channel_id, flat in self._index.items():
-            offsets[channel_id] = at
-            n = len(flat)
-            parts.append(_INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, 6 + 8 * n, channel_id, 8 * n))
-            parts.append(struct.pack(f"<{n}Q", *flat))
-            at += _INDEX_HEAD.size + 8 * n
-        indexes = b"".join(parts)
-        self._stream.write(indexes)
-        self._chunk_indexes.append(
-            ChunkIndex(
-                message_start_time=self._chunk_start,
-                message_end_time=self._chunk_end,
-                chunk_start_offset=start,
-                chunk_length=len(head) + len(compressed),
-                message_index_offsets=offsets,
-                message_index_length=len(indexes),
-                compression=self._compression,
-                compressed_size=len(compressed),
-                uncompressed_size=len(data),
+            start = self._stream.tell()
+            self._stream.write(head)
+            self._stream.write(compressed)
+            index_start = start + len(head) + len(compressed)
+            offsets = {}
+            parts = []
+            at = index_start
+            for channel_id, flat in self._index.items():
+                offsets[channel_id] = at
+                n = len(flat)
+                parts.append(_INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, 6 + 8 * n, channel_id, 8 * n))
+                parts.append(struct.pack(f"<{n}Q", *flat))
+                at += _INDEX_HEAD.size + 8 * n
+            indexes = b"".join(parts)
+            self._stream.write(indexes)
+            self._chunk_indexes.append(
+                ChunkIndex(
+                    message_start_time=self._chunk_start,
+                    message_end_time=self._chunk_end,
+                    chunk_start_offset=start,
+                    chunk_length=len(head) + len(compressed),
+                    message_index_offsets=offsets,
+                    message_index_length=len(indexes),
+                    compression=self._compression,
+                    compressed_size=len(compressed),
+                    uncompressed_size=len(data),
+                )
             )
-        )
-        self._chunk = bytearray()
+        finally:
+            data.release()  # else the buffer could not grow again
+        self._pos = 0
         self._index = {}
         self._chunk_messages = 0
         self._chunk_start = self._chunk_end = 0

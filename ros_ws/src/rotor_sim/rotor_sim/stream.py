@@ -203,7 +203,8 @@ class RigStream:
 
     @staticmethod
     def _ns(t: float) -> int:
-        return int(round(t * 1e9))
+        # float() first: rounding a numpy scalar costs ten times as much (same value)
+        return round(float(t) * 1e9)
 
     def next_block(self) -> RigBlock | None:
         """Integrate and return the next block; None once the model has stopped.
