@@ -26,17 +26,25 @@ import time
 from benchlib import bench_env, cpu_seconds, ros2_run
 
 SUBSCRIBER = r"""
-import sys, time, rclpy
+import sys, time, struct, rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, HistoryPolicy, ReliabilityPolicy
+from rclpy.task import Future
 from sensor_msgs.msg import PointCloud2
+# rclpy's EventsExecutor (dispatch in C++): the Python executor costs ~100 us per message, which
+# at 200x real time (8000 blocks/s) is a whole core of this 2-core machine, taken from the
+# simulator being measured.  Where it is missing, the Python one.
+try:
+    from rclpy.experimental import EventsExecutor as Executor
+except ImportError:
+    from rclpy.executors import SingleThreadedExecutor as Executor
 ns, expect = sys.argv[1], int(sys.argv[2])
 rclpy.init()
 n = Node('bench_sub')
 qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
 seen = {'disc': [], 'journal': []}
 first = [None]
-import struct
+done = Future()
 def cb(plane):
     # raw CDR, as a recorder takes it: 4-byte encapsulation header, then header.stamp
     def f(m):
@@ -44,14 +52,16 @@ def cb(plane):
             first[0] = time.monotonic()
         sec, nsec = struct.unpack_from('<iI', m, 4)
         seen[plane].append(sec * 10**9 + nsec)
+        if len(seen[plane]) >= expect and min(len(v) for v in seen.values()) >= expect:
+            done.set_result(True)
     return f
 for p in seen:
     n.create_subscription(PointCloud2, ns + '/probes/' + p, cb(p), qos, raw=True)
+ex = Executor()
+ex.add_node(n)
 print('ready', flush=True)
-deadline = time.monotonic() + 600
 try:
-    while min(len(v) for v in seen.values()) < expect and time.monotonic() < deadline:
-        rclpy.spin_once(n, timeout_sec=0.1)
+    ex.spin_until_future_complete(done, timeout_sec=600)
 except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
     pass
 if first[0] is None:
