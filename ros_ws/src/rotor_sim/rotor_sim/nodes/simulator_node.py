@@ -55,8 +55,20 @@ STOP_ACK_TIMEOUT = 4.0
 #: responsive.
 FAST_SLICE = 0.02
 #: Blocks integrated per model call at time_scale 0 or when catching up (RigStream.next_blocks:
-#: the same blocks, cheaper): 0.25 s of the default stream, a few ms of work.
-FAST_BATCH = 5
+#: the same blocks, cheaper): 1 s of the default stream, about 5 ms of work.
+FAST_BATCH = 20
+
+
+def raw_sender(pub):
+    """A function that publishes serialized bytes on ``pub``: rclpy's own ``publish_raw``.
+
+    ``Publisher.publish`` type-checks its argument and enters the handle's destruction guard on
+    every call (a tenth of a publish); the node publishes only bytes, from the executor's thread,
+    and destroys its publishers only after spinning.  Where an rclpy lacks the raw handle call,
+    ``publish`` itself.
+    """
+    send = getattr(getattr(pub, "handle", None), "publish_raw", None)
+    return send if callable(send) else pub.publish
 
 
 class SimulatorNode(RotorSimNode):
@@ -156,6 +168,7 @@ class SimulatorNode(RotorSimNode):
             if key != "clock" or self.publish_clock
         }
         self.pub_planes = {p: self.pubs[p] for p in PLANES}
+        self._send = {key: raw_sender(pub) for key, pub in self.pubs.items()}
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", rc.STATE_QOS)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.add_on_set_parameters_callback(self._validate_change)
@@ -295,7 +308,7 @@ class SimulatorNode(RotorSimNode):
             return False
         for block in blocks:
             for key, data in block_messages(self.stream, block, self.publish_clock):
-                self.pubs[key].publish(data)  # serialized once, by the core
+                self._send[key](data)  # serialized once, by the core
         block = blocks[-1]
         self.activity += len(blocks)
         now = time.monotonic()
