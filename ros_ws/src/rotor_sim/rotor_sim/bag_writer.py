@@ -286,23 +286,30 @@ class BagWriter:
     def write_block(self, messages: Sequence[tuple[str, bytes]], log_time: int) -> None:
         """:meth:`write` of each ``(topic, data)`` of ``messages`` at one time (ns, log and
         publish): the same bag, with the per-message work done once (a block of the rig)."""
+        self.write_blocks(((messages, log_time),))
+
+    def write_blocks(self, blocks: Sequence[tuple[Sequence[tuple[str, bytes]], int]]) -> None:
+        """:meth:`write_block` of each ``(messages, log_time)`` of ``blocks``, in one call."""
         if self.failed is not None:
             raise self.failed
         if self.max_file_size or self.max_file_duration_ns:
-            for topic, data in messages:  # a file may end between two of them
-                self.write(topic, data, log_time, log_time)
+            for messages, log_time in blocks:
+                for topic, data in messages:  # a file may end between two of them
+                    self.write(topic, data, log_time, log_time)
             return
         channels = self._channels
-        try:
-            self._writer.add_messages(
-                [(channels[topic], data) for topic, data in messages], log_time, log_time
-            )
-        except OSError as exc:
-            self._guard_failed(exc)
-        topics = [topic for topic, _ in messages]
-        self.files[-1].add(topics, log_time)
-        for topic in topics:
-            self.counts[topic] += 1
+        add = self._writer.add_messages
+        stats = self.files[-1]
+        counts = self.counts
+        for messages, log_time in blocks:
+            try:
+                add([(channels[topic], data) for topic, data in messages], log_time, log_time)
+            except OSError as exc:
+                self._guard_failed(exc)
+            topics = [topic for topic, _ in messages]
+            stats.add(topics, log_time)
+            for topic in topics:
+                counts[topic] += 1
 
     def flush(self) -> None:
         """Push completed chunks to the disk (a crash after this loses only the open chunk)."""

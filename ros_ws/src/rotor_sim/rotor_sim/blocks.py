@@ -155,8 +155,10 @@ def serialize(block: ProbeBlock, frame_id: str) -> bytes:
     and we zero), at a fraction of the cost: the simulator publishes these bytes directly.
     """
     lay = _layout(frame_id)
-    if block.points is not None:
-        data = block.points.tobytes()  # little-endian float64 rows, checked finite when built
+    if block.points is not None and block.points.flags.c_contiguous:
+        # little-endian float64 rows, checked finite when built: joined from the array's own
+        # memory, without a copy of their own first
+        data = memoryview(block.points).cast("B")
     else:
         data = pack(block.t, block.x, block.y, block.phase)
     n = len(block)

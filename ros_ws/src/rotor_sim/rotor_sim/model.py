@@ -467,7 +467,21 @@ def _unpack(p):
 
 @njit(cache=True)
 def rk4_integrate(
-    y, p, t_origin, i0, n_steps, dt, t_ref, theta_ref, omega_ref, alpha, stride, out, out_t
+    y,
+    p,
+    t_origin,
+    i0,
+    n_steps,
+    dt,
+    t_ref,
+    theta_ref,
+    omega_ref,
+    alpha,
+    stride,
+    out,
+    out_t,
+    out_theta,
+    out_omega,
 ):
     """Advance ``y`` by up to ``n_steps`` classical RK4 steps (the paper's ode4).
 
@@ -499,6 +513,9 @@ def rk4_integrate(
         Sample buffer (large enough for ``n_steps // stride + 1`` rows).
     out_t : ndarray, shape (n,)
         Sample times, s.
+    out_theta, out_omega : ndarray, shape (n,)
+        Shaft angle (rad, unwrapped) and speed (rad/s) at the sample times, by the speed law
+        (:meth:`rotor_sim.simulation.RotorSimulation.theta_at`'s arithmetic, so the same bits).
 
     Returns
     -------
@@ -581,7 +598,11 @@ def rk4_integrate(
             out[written, 3] = y3
             out[written, 4] = y4
             out[written, 5] = y5
-            out_t[written] = t_origin + (i + 1) * h
+            ts = t_origin + (i + 1) * h
+            out_t[written] = ts
+            tau_s = ts - t_ref
+            out_theta[written] = theta_ref + tau_s * (omega_ref + 0.5 * alpha * tau_s)
+            out_omega[written] = omega_ref + alpha * tau_s
             written += 1
     y[0] = y0
     y[1] = y1

@@ -42,7 +42,8 @@ def wire_form(data: bytes) -> bytes:
     a 16153-byte probe block arrives as 16156 bytes, a 72-byte shaft message unchanged); the
     padding lies after the last field, so every CDR reader ignores it.
     """
-    return data + b"\0" * (-len(data) % 4)
+    pad = -len(data) % 4
+    return data + b"\0" * pad if pad else data
 
 
 def write_bag(
@@ -89,13 +90,16 @@ def write_bag(
             blocks = stream.next_blocks(BATCH_BLOCKS, end_ns)
             if not blocks:
                 break
-            for block in blocks:
-                writer.write_block(
-                    [(names[key], wire_form(data)) for key, data in block_messages(stream, block)],
-                    block.end_ns,
-                )
-                if block.error is not None:
-                    error = block.error
+            writer.write_blocks(
+                [
+                    (
+                        [(names[key], wire_form(data)) for key, data in block_messages(stream, b)],
+                        b.end_ns,
+                    )
+                    for b in blocks
+                ]
+            )
+            error = blocks[-1].error  # only a batch's last block can carry one
             if progress is not None:
                 progress(min(1.0, stream.time_ns / end_ns))
         counts = dict(writer.counts)

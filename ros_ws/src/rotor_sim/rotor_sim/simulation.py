@@ -298,10 +298,9 @@ class RotorSimulation:
                 stride,
                 out[written:],
                 out_t[written:],
+                out_theta[written:],
+                out_omega[written:],
             )
-            ts = out_t[written : written + w]
-            out_theta[written : written + w] = self.theta_at(ts)
-            out_omega[written : written + w] = self.omega_at(ts)
             written += w
             self.step_index += steps
             done += steps
@@ -349,6 +348,8 @@ class RotorSimulation:
             self._alpha,
             1,
             out,
+            np.empty(2),
+            np.empty(2),
             np.empty(2),
         )
 
