@@ -18,12 +18,13 @@ from dataclasses import asdict, dataclass, field
 from typing import Iterator
 
 import numpy as np
+from numba import njit
 
 from .blocks import ProbeBlock
 from .continuity import StreamContinuity, Verdict
 from .detectors import Detection, DetectorBank, DetectorConfig
 from .errors import ParameterError
-from .probe import probes_to_xy
+from .probe import axis, probes_to_xy
 from .spectrum import FullSpectrum, KeyphasorProjection, full_spectrum, interpolate_peak
 
 log = logging.getLogger(__name__)
@@ -197,8 +198,9 @@ class StreamEvent:
     time: float
 
 
-def _lag_deg(v: complex) -> float:
-    return float(np.degrees(-np.angle(v)) % 360.0)
+def _lags_deg(*vs: complex) -> list[float]:
+    """The phase lag of each vector, deg in [0, 360): ``-angle(v)`` (one numpy call each)."""
+    return (np.degrees(-np.angle(np.array(vs))) % 360.0).tolist()
 
 
 def running_speed(t: np.ndarray, phase: np.ndarray) -> float:
@@ -284,6 +286,35 @@ def _mean(a: np.ndarray) -> float:
     return float(np.add.reduce(a) / a.shape[0])
 
 
+@njit(cache=True)
+def _extrema(x, y, r2, with_r2):
+    """``(max x, min x, max y, min y, max r2)`` in one pass (max r2 NaN unless ``with_r2``).
+
+    Maxima and minima are exact whatever the order, so these are ``np.max`` / ``np.min``'s
+    values (the samples are finite).
+    """
+    xhi = xlo = x[0]
+    yhi = ylo = y[0]
+    for i in range(1, x.size):
+        a = x[i]
+        if a > xhi:
+            xhi = a
+        elif a < xlo:
+            xlo = a
+        b = y[i]
+        if b > yhi:
+            yhi = b
+        elif b < ylo:
+            ylo = b
+    rhi = np.nan
+    if with_r2:
+        rhi = r2[0]
+        for i in range(1, r2.size):
+            if r2[i] > rhi:
+                rhi = r2[i]
+    return xhi, xlo, yhi, ylo, rhi
+
+
 def _moments(
     x: np.ndarray, y: np.ndarray, z: np.ndarray, carrier: np.ndarray, r2: np.ndarray | None
 ) -> _Moments:
@@ -306,6 +337,7 @@ def _moments(
     mean_x, mean_y = _mean(xr), _mean(yr)
     mh, mv = _mean(z.real), _mean(z.imag)
     zmean = complex(mh, mv)
+    xhi, xlo, yhi, ylo, r2_max = _extrema(xr, yr, xr if r2 is None else r2, r2 is not None)
     return _Moments(
         mean_x=mean_x,
         mean_y=mean_y,
@@ -318,9 +350,9 @@ def _moments(
         # forward/backward 1X from the horizontal/vertical orbit
         forward_1x=abs(kp.vector(z, 1, real=False, mean=zmean)),
         backward_1x=abs(kp.vector(z, -1, real=False, mean=zmean)),
-        pk_pk_x=float(np.ptp(xr)),
-        pk_pk_y=float(np.ptp(yr)),
-        r2_max=float("nan") if r2 is None else float(np.max(r2)),
+        pk_pk_x=float(xhi - xlo),  # np.ptp
+        pk_pk_y=float(yhi - ylo),
+        r2_max=float(r2_max),
     )
 
 
@@ -349,17 +381,18 @@ def _features(
             mag = spec.forward if forward else spec.backward
             pk = interpolate_peak(mag, lo + (kf if forward else kb), df)
             sub = (pk.frequency, pk.amplitude, pk.frequency / speed, bool(forward))
+    lag_1x, lag_1y, lag_2x, lag_2y = _lags_deg(mom.v1x, mom.v1y, mom.v2x, mom.v2y)
     return Features(
         t_end=t_end,
         speed=float(speed),
         amp_1x_x=abs(mom.v1x),
-        phase_1x_x=_lag_deg(mom.v1x),
+        phase_1x_x=lag_1x,
         amp_1x_y=abs(mom.v1y),
-        phase_1x_y=_lag_deg(mom.v1y),
+        phase_1x_y=lag_1y,
         amp_2x_x=abs(mom.v2x),
-        phase_2x_x=_lag_deg(mom.v2x),
+        phase_2x_x=lag_2x,
         amp_2x_y=abs(mom.v2y),
-        phase_2x_y=_lag_deg(mom.v2y),
+        phase_2x_y=lag_2y,
         forward_1x=mom.forward_1x,
         backward_1x=mom.backward_1x,
         pk_pk_x=mom.pk_pk_x,
@@ -504,6 +537,78 @@ class RollingWindow:
         return v
 
 
+@njit(cache=True)
+def _check_rows(points):
+    """``(all finite, largest step, smallest step)`` of a block's ``(n, 4)`` rows (t, x, y, p).
+
+    The steps are those between consecutive sample times (``np.diff(t)``'s max and min; NaN for
+    fewer than two samples), the finiteness ``np.isfinite(points).all()``.
+    """
+    n = points.shape[0]
+    finite = True
+    for i in range(n):
+        for k in range(4):
+            if not np.isfinite(points[i, k]):
+                finite = False
+    dmax = dmin = np.nan
+    if n >= 2:
+        dmax = dmin = points[1, 0] - points[0, 0]
+        for i in range(2, n):
+            d = points[i, 0] - points[i - 1, 0]
+            if d > dmax:
+                dmax = d
+            elif d < dmin:
+                dmin = d
+    return finite, dmax, dmin
+
+
+@njit(cache=True)
+def _block_columns(t, t_abs, x, y, p, first, phase, angle, axes, real, cplx, a):
+    """One block's per-sample columns, at ``a`` of ``real`` (t, u, r2) and ``cplx`` (p, z, x, y).
+
+    Bit for bit what the numpy expressions in the comments compute: the absolute time
+    ``t + t_abs``; the shaft angle ``u``: the phase steps (from ``phase``, the previous sample's,
+    unless ``first``) wrapped to [-pi, pi) as ``np.mod(step + pi, 2 pi) - pi``, summed over the
+    block (``np.cumsum``) and added to ``angle``; the position ``h, v`` (``probes_to_xy``,
+    ``axes = (ax, ay, -bx, by, det)``), ``r2 = h h + v v``, ``z = h + i v``; and the readings
+    and the phase as complex (``x + 0j``).  Returns the block's last ``u``.
+    """
+    ax, ay, nbx, by, det = axes
+    two_pi = 2.0 * math.pi
+    run = 0.0
+    u = angle
+    for i in range(t.size):
+        j = a + i
+        real[0, j] = t[i] + t_abs
+        q = p[i]
+        if i > 0:
+            prev = p[i - 1]
+        elif first:
+            prev = q
+        else:
+            prev = phase
+        w = (q - prev) + math.pi
+        r = np.fmod(w, two_pi)  # numpy's floating remainder (npy_divmod)
+        if r != 0.0:
+            if r < 0.0:
+                r += two_pi
+        else:
+            r = 0.0
+        step = r - math.pi
+        run = step if i == 0 else run + step
+        u = run + angle
+        real[1, j] = u
+        xi, yi = x[i], y[i]
+        h = (by * xi - ay * yi) / det
+        v = (nbx * xi + ax * yi) / det
+        real[2, j] = h * h + v * v
+        cplx[0, j] = q
+        cplx[1, j] = complex(h, v)
+        cplx[2, j] = xi
+        cplx[3, j] = yi
+    return u
+
+
 #: Per-sample columns of :class:`PlaneAnalyzer`'s window: sample time (s), unwrapped shaft angle
 #: (rad), ``r2 = h^2 + v^2`` (m^2) of the horizontal/vertical position ``h, v``, carrier
 #: ``exp(-i phase)``, ``z = h + i v`` (m), and the probe readings as ``x + 0j`` (m).
@@ -542,6 +647,9 @@ class PlaneAnalyzer:
         self._gap = False
         self.sample_rate: float | None = None
         self._continuity = StreamContinuity()
+        # probes_to_xy's coefficients: (ax, ay, -bx, by, det)
+        (ax, ay), (bx, by) = axis(cfg.x_angle), axis(cfg.y_angle)
+        self._axes = (ax, ay, -bx, by, ax * by - ay * bx)
         self._clear()
         self.reports = 0
 
@@ -556,14 +664,32 @@ class PlaneAnalyzer:
         self._since = 0
 
     @property
-    def window_samples(self) -> int:
-        """Samples in one analysis window at the stream's sample rate (at least 8)."""
-        return max(8, int(round(self.cfg.window * (self.sample_rate or 0))))
+    def sample_rate(self) -> float | None:
+        """The stream's sample rate, Hz (None until a block tells it)."""
+        return self._rate
 
-    @property
-    def hop_samples(self) -> int:
-        """Samples between two reports: sample rate over update rate (at least 1)."""
-        return max(1, int(round((self.sample_rate or 0) / self.cfg.update_rate)))
+    @sample_rate.setter
+    def sample_rate(self, rate: float | None) -> None:
+        self._rate = rate
+        # the sizes that follow from it, worked out once per rate
+        self.window_samples = max(8, int(round(self.cfg.window * (rate or 0))))
+        self.hop_samples = max(1, int(round((rate or 0) / self.cfg.update_rate)))
+
+    #: Samples in one analysis window at the stream's sample rate (at least 8).
+    window_samples: int
+    #: Samples between two reports: sample rate over update rate (at least 1).
+    hop_samples: int
+
+    def samples_to_report(self) -> int:
+        """New samples the next report needs (0 when unknown: before the sample rate is known).
+
+        A caller that queues blocks may push them once they hold that many samples: blocks that
+        hold fewer complete no report (duplicates, overlaps and gaps only add to what is needed).
+        """
+        if self.sample_rate is None:
+            return 0
+        held = self._pending_n + (self._ring.size if self._ring is not None else 0)
+        return max(self.window_samples - held, self.hop_samples - self._since, 0)
 
     def restart(self) -> None:
         """Drop the window and forget the stream's timing (after a break); keep the whirl state."""
@@ -579,7 +705,12 @@ class PlaneAnalyzer:
                 Level.WARN, f"{self.name}: empty block at t = {t_abs:.6g} s ignored", t_abs
             )
             return
-        if block.points is not None:  # one check of the (n, 4) rows instead of four
+        steps = None  # (largest, smallest) step between sample times
+        if block.points is not None and block.points.flags.c_contiguous:
+            # one pass over the (n, 4) rows: finite, and the extreme time steps
+            finite, dmax, dmin = _check_rows(block.points)
+            steps = (dmax, dmin)
+        elif block.points is not None:
             finite = bool(np.isfinite(block.points).all())
         else:
             finite = all(np.isfinite(a).all() for a in (block.t, block.x, block.y, block.phase))
@@ -593,14 +724,16 @@ class PlaneAnalyzer:
             )
             return
         if n >= 2:
-            dts = block.t[1:] - block.t[:-1]  # np.diff
+            if steps is None:
+                dts = block.t[1:] - block.t[:-1]  # np.diff
+                steps = (float(dts.max()), float(dts.min()))
             dt = float(block.t[-1] - block.t[0]) / (
                 n - 1
             )  # regular sampling: the mean step is the step
             # any |dts - dt| > tol, from the extremes: rounding keeps the order, so
             # max(dts - dt) = max(dts) - dt exactly
             tol = 1e-6 * dt + 1e-12
-            if dt <= 0 or float(dts.max()) - dt > tol or dt - float(dts.min()) > tol:
+            if dt <= 0 or steps[0] - dt > tol or dt - steps[1] > tol:
                 self._clear()
                 yield StreamEvent(
                     Level.ERROR,
@@ -680,11 +813,11 @@ class PlaneAnalyzer:
             t, x, y, p = block.t[keep], block.x[keep], block.y[keep], block.phase[keep]
         else:  # every sample is new: no copies
             t, x, y, p = block.t, block.x, block.y, block.phase
-        self._append(t + t_abs, x, y, p)
+        self._append(t, t_abs, x, y, p)
         yield from self._maybe_report()
 
-    def _append(self, t, x, y, p) -> None:
-        self._pending.append((t, x, y, p))
+    def _append(self, t, t_abs, x, y, p) -> None:
+        self._pending.append((t, t_abs, x, y, p))
         self._pending_n += len(t)
         self._since += len(t)
         if self._pending_n >= self.window_samples:  # bounded by one window
@@ -706,30 +839,19 @@ class PlaneAnalyzer:
             self._ring = RollingWindow(cap, _RING_COLUMNS)
         real = np.empty((3, m))  # the ring's groups: t, u, r2 ...
         cplx = np.empty((4, m), dtype=complex)  # ... and c, z, x, y (as x + 0j)
-        np.concatenate([b[0] for b in pending], out=real[0])
-        np.concatenate([b[1] for b in pending], out=cplx[2])
-        np.concatenate([b[2] for b in pending], out=cplx[3])
-        p = np.concatenate([b[3] for b in pending])
-        # np.diff(p, prepend=previous phase), wrapped to [-pi, pi)
-        steps = np.empty(m)
-        steps[0] = p[0] - (p[0] if self._last_phase is None else self._last_phase)
-        np.subtract(p[1:], p[:-1], out=steps[1:])
-        steps += math.pi
-        np.mod(steps, 2 * math.pi, out=steps)
-        steps -= math.pi
-        u, a = real[1], 0
-        for b in pending:  # accumulated block by block, as the blocks came (the same sums)
-            e = a + len(b[0])
-            np.cumsum(steps[a:e], out=u[a:e])
-            u[a:e] += self._last_angle
-            self._last_angle, a = float(u[e - 1]), e
-        self._last_phase = float(p[-1])
-        h, v = probes_to_xy(cplx[2].real, cplx[3].real, self.cfg.x_angle, self.cfg.y_angle)
-        z = cplx[1]
-        z.real, z.imag = h, v
-        np.multiply(h, h, out=real[2])
-        real[2] += v * v
-        np.exp(np.multiply(p, -1j, out=cplx[0]), out=cplx[0])
+        a = 0
+        first = self._last_phase is None
+        phase = 0.0 if first else self._last_phase
+        angle = self._last_angle
+        for t, t_abs, x, y, p in pending:  # block by block, as the blocks came (the same sums)
+            angle = _block_columns(
+                t, t_abs, x, y, p, first, phase, angle, self._axes, real, cplx, a
+            )
+            a += len(t)
+            first, phase = False, float(p[-1])
+        self._last_angle, self._last_phase = float(angle), phase
+        c = cplx[0]  # the phase as p + 0j: exp(-i p), as numpy computes it from p
+        np.exp(np.multiply(c, -1j, out=c), out=c)
         self._ring.append_rows([real, cplx])
 
     def _maybe_report(self) -> Iterator[WindowReport]:

@@ -47,9 +47,10 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from .errors import ParameterError
-from .probe import probes_to_xy
+from .probe import axis
 
 #: Detector names, in the order their statuses are published.
 DETECTORS = ("vector_1x", "growth_2x", "rub", "centreline", "probe_health", "whirl")
@@ -181,13 +182,9 @@ def harmonic_lines(spec, speed: float) -> tuple[float, float]:
     reverse = float(spec.backward[lo : hi + 1].max()) if hi >= lo else 0.0
     lines = [k for k in (int(round(o * speed / df)) for o in _HARMONICS) if 1 <= k < n - 1]
     total = 0.0
-    if lines:
-        # the three bins around every line at once (maxima are exact: the same numbers)
-        near = np.add.outer(lines, (-1, 0, 1))
-        fwd = spec.forward[near].max(axis=1).tolist()
-        bwd = spec.backward[near].max(axis=1).tolist()
-        for f, b in zip(fwd, bwd):
-            total += max(f, b)
+    fwd, bwd = spec.forward, spec.backward
+    for k in lines:  # the larger of forward and backward in the three bins around the line
+        total += float(max(fwd[k - 1], fwd[k], fwd[k + 1], bwd[k - 1], bwd[k], bwd[k + 1]))
     return reverse, total
 
 
@@ -213,6 +210,55 @@ def clipped(v: np.ndarray, fraction: float, min_span: float) -> bool:
     top = np.count_nonzero(v == hi) / n
     bottom = np.count_nonzero(v == lo) / n
     return max(top, bottom) >= fraction
+
+
+def _xy(px: float, py: float, axes: tuple) -> tuple[float, float]:
+    """:func:`rotor_sim.probe.probes_to_xy` of two readings, by its operations on floats."""
+    ax, ay, bx, by, det = axes
+    return (by * px - ay * py) / det, (-bx * px + ax * py) / det
+
+
+@njit(cache=True)
+def _health_measures(v):
+    """``(largest second difference, max, min, count at max, count at min)`` of ``v``.
+
+    What :func:`spike_found` and :func:`clipped` look at, in one pass: ``|v[i+2] - 2 v[i+1] +
+    v[i]|`` as numpy evaluates it, the extremes (exact) and how many samples equal each.
+    """
+    n = v.size
+    top = 0.0
+    for i in range(n - 2):
+        d = abs(v[i + 2] - 2.0 * v[i + 1] + v[i])
+        if d > top:
+            top = d
+    hi = lo = v[0]
+    for i in range(1, n):
+        if v[i] > hi:
+            hi = v[i]
+        elif v[i] < lo:
+            lo = v[i]
+    nhi = nlo = 0
+    for i in range(n):
+        if v[i] == hi:
+            nhi += 1
+        if v[i] == lo:
+            nlo += 1
+    return top, hi, lo, nhi, nlo
+
+
+def _probe_faults(v: np.ndarray, c: "DetectorConfig", min_span: float) -> tuple[bool, bool]:
+    """``(spike_found(v, ...), clipped(v, ...))`` with one pass over ``v`` (the same verdicts)."""
+    n = len(v)
+    if n < 2:
+        return False, False
+    top, hi, lo, nhi, nlo = _health_measures(v)
+    spike = False
+    # spike_found: nothing above the floor is the usual case, decided without the median
+    if n >= 5 and top > c.spike_min:
+        d2 = np.abs(v[2:] - 2.0 * v[1:-1] + v[:-2])
+        spike = top > c.spike_factor * _MAD_SIGMA * float(np.median(d2))
+    clip = float(hi - lo) > min_span and max(nhi / n, nlo / n) >= c.clip_fraction
+    return spike, clip
 
 
 @dataclass
@@ -274,6 +320,8 @@ class DetectorBank:
         self.cfg = cfg
         self.min_amplitude = min_amplitude
         self.angles = (x_angle, y_angle)
+        (ax, ay), (bx, by) = axis(x_angle), axis(y_angle)
+        self._axes = (ax, ay, bx, by, ax * by - ay * bx)
         self.base = _Baseline()
         self.latches = {name: _Latch(hysteresis) for name in self.MACHINE}
         self.t0: float | None = None
@@ -351,9 +399,10 @@ class DetectorBank:
         # -- probe health on the new samples
         k = min(len(x), max(new_samples + 2, 5))
         for probe, v in (("x", x[-k:]), ("y", y[-k:])):
-            if spike_found(v, c.spike_factor, c.spike_min):
+            spike, clip = _probe_faults(v, c, self.min_amplitude)
+            if spike:
                 self._note("spike", probe, t)
-            if clipped(v, c.clip_fraction, self.min_amplitude):
+            if clip:
                 self._note("clip", probe, t)
         if gap:
             self._note("dropout", "both", t)
@@ -448,8 +497,8 @@ class DetectorBank:
         msgs["rub"] = f"reverse ratio +{d_rev:.3g}, harmonic ratio +{d_harm:.3g} over baseline"
         # centreline: both probe gaps moved (one alone is that probe's gap drift)
         dx, dy = m["gap_x"] - b.mean("gap_x"), m["gap_y"] - b.mean("gap_y")
-        hx, hy = probes_to_xy(dx, dy, *self.angles)
-        shift = math.hypot(float(hx), float(hy))
+        hx, hy = _xy(dx, dy, self._axes)
+        shift = math.hypot(hx, hy)
         big, small = max(abs(dx), abs(dy)), min(abs(dx), abs(dy))
         moved = shift >= c.shift_limit
         one_probe = moved and small < c.gap_drift_ratio * big

@@ -50,6 +50,8 @@ class MessageDecoder:
     def __init__(self) -> None:
         self._factory = DecoderFactory()
         self._decoders: dict[tuple[str, str], Callable[[bytes], Any]] = {}
+        # the last block header read directly: (its bytes after the stamp, what they say)
+        self._header: tuple[bytes, tuple] | None = None
 
     def decode(self, type_name: str, data: bytes, schema: str = "") -> Any:
         """The message as an object with the type's fields (attribute access)."""
@@ -75,10 +77,42 @@ class MessageDecoder:
     def probe_block(self, data: bytes, schema: str = "") -> ProbeBlock:
         """A serialized ``sensor_msgs/PointCloud2`` block as arrays (raises BlockFormatError)."""
         if not schema or schema == msgdefs.definition(POINT_CLOUD2):
-            cloud = _read_point_cloud(data)
+            cloud = self._cached_header(data)
+            if cloud is None:
+                cloud = _read_point_cloud(data)
             if cloud is not None:
                 return _block(*cloud)
         return self.decode_probe_block(data, schema)
+
+    def _cached_header(self, data: bytes) -> tuple | None:
+        """:func:`_read_point_cloud` of a block whose header repeats the previous one's.
+
+        A stream's blocks differ in their stamp and points only: when the bytes from the frame id
+        to the points are those of the last header read (and the message is as long as it must
+        be), they say what they said then.  Otherwise the header is read and remembered.
+        """
+        h = self._header
+        if h is not None:
+            key, (fields, is_bigendian, frame_id, point_step, width, height, off, size) = h
+            if len(data) > off + size and data[12:off] == key and data[:4] == _CDR_LE:
+                sec, nanosec = _STAMP(data, 4)
+                view = memoryview(data)[off : off + size]
+                return (
+                    stamp_to_ns(sec, nanosec),
+                    frame_id,
+                    fields,
+                    is_bigendian,
+                    point_step,
+                    width,
+                    height,
+                    view,
+                )
+        cloud, off = _read_point_cloud_at(data)
+        if cloud is not None and data[:4] == _CDR_LE:
+            _, frame_id, fields, is_bigendian, point_step, width, height, view = cloud
+            info = (fields, is_bigendian, frame_id, point_step, width, height, off, len(view))
+            self._header = (bytes(data[12:off]), info)
+        return cloud
 
     def decode_probe_block(self, data: bytes, schema: str = "") -> ProbeBlock:
         """:meth:`probe_block` by the generic decoder and ``schema`` (raises BlockFormatError)."""
@@ -164,9 +198,14 @@ def _read_point_cloud(data: bytes) -> tuple | None:
     None for anything but little-endian plain CDR whose every string and sequence lies within
     the message (the generic decoder then decides, with its own error).
     """
+    return _read_point_cloud_at(data)[0]
+
+
+def _read_point_cloud_at(data: bytes) -> tuple[tuple | None, int]:
+    """:func:`_read_point_cloud` and the offset of the points in ``data`` (0 with None)."""
     end = len(data)
     if end < 12 or data[0] != 0 or data[1] != 1:
-        return None
+        return None, 0
     view = memoryview(data)
     try:
         sec, nanosec = _STAMP(data, 4)
@@ -176,7 +215,7 @@ def _read_point_cloud(data: bytes) -> tuple | None:
         count = _U32(data, off + 8)[0]
         off += 12
         if count > end:  # each field takes more than a byte: a garbage length
-            return None
+            return None, 0
         fields = []
         for _ in range(count):
             name, off = _read_string(view, off, end)
@@ -193,9 +232,9 @@ def _read_point_cloud(data: bytes) -> tuple | None:
         size = _U32(data, off + 8)[0]  # after row_step
         off += 12
         if off + size >= end:  # the points, then is_dense
-            return None
+            return None, 0
     except (struct.error, IndexError, UnicodeDecodeError):
-        return None
+        return None, 0
     return (
         stamp_to_ns(sec, nanosec),
         frame_id,
@@ -205,7 +244,26 @@ def _read_point_cloud(data: bytes) -> tuple | None:
         width,
         height,
         view[off : off + size],
-    )
+    ), off
+
+
+def block_samples(data: bytes) -> int:
+    """``width * height`` of a serialized little-endian PointCloud2, read from its header alone.
+
+    0 when the header is not that (the decoder then decides what the message is).
+    """
+    try:
+        if data[0] != 0 or data[1] != 1:
+            return 0
+        n = _U32(data, 12)[0]  # frame_id's length; height and width follow, 4-aligned
+        off = 16 + n
+        height, width = _PAIR(data, off + (-off % 4))
+    except (struct.error, IndexError):
+        return 0
+    return height * width
+
+
+_CDR_LE = b"\x00\x01\x00\x00"
 
 
 def _read_string(view: memoryview, off: int, end: int) -> tuple[str, int]:

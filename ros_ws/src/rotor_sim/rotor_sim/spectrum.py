@@ -20,6 +20,32 @@ import scipy.fft
 _fft = scipy.fft.fft
 
 
+def _direct_fft():
+    """In-place forward FFT of a complex vector: scipy's pocketfft without the dispatch layers.
+
+    ``scipy.fft.fft(a, overwrite_x=True)`` ends in ``pypocketfft.c2c(a, (-1,), True, 0, a, 1)``;
+    calling that directly skips a dozen Python calls per transform.  It is used only when it gives
+    ``scipy.fft.fft``'s bits on a test vector (else scipy.fft.fft is).
+    """
+    try:
+        from scipy.fft._pocketfft import pypocketfft
+
+        def fft_inplace(a: np.ndarray) -> np.ndarray:
+            return pypocketfft.c2c(a, (-1,), True, 0, a, 1)
+
+        rng = np.random.default_rng(0)
+        for n in (10000, 2048, 7):
+            a = rng.standard_normal(n) + 1j * rng.standard_normal(n)
+            if not np.array_equal(fft_inplace(a.copy()), scipy.fft.fft(a)):
+                raise ValueError("differs")
+        return fft_inplace
+    except Exception:  # noqa: BLE001 - another scipy: its public call
+        return lambda a: _fft(a, overwrite_x=True)
+
+
+_fft_inplace = _direct_fft()
+
+
 @lru_cache(maxsize=16)
 def _hann(n: int) -> tuple[np.ndarray, float, np.ndarray]:
     w = 0.5 - 0.5 * np.cos(2.0 * math.pi * np.arange(n) / n)
@@ -90,7 +116,14 @@ def interpolate_peak(mag: np.ndarray, k: int, df: float, f0: float = 0.0) -> Pea
         a = left / peak
         delta = -(2.0 * a - 1.0) / (a + 1.0)
     delta = max(-0.5, min(0.5, delta))
-    return Peak(f0 + (k + delta) * df, float(peak / hann_response(delta)))
+    return Peak(f0 + (k + delta) * df, float(peak / _hann_response(float(delta))))
+
+
+def _hann_response(d: float) -> float:
+    """:func:`hann_response` of one offset, by the same operations on a float (the same value)."""
+    if abs(d) <= 1e-12:
+        return 1.0
+    return abs(math.sin(math.pi * d) / (math.pi * d) / (1.0 - d * d))
 
 
 @dataclass(frozen=True)
@@ -177,7 +210,7 @@ def full_spectrum(
     # ((x - mx) + i (y - my)) w, then its transform in place
     buf = np.subtract(x + 1j * y if z is None else z, complex(mx, my))
     np.multiply(buf, wz, out=buf)
-    z = _fft(buf, overwrite_x=True)
+    z = _fft_inplace(buf)
     # z / gain: numpy divides a complex by a real as (re, im) times 1 / gain; so does this,
     # without the general complex division
     z.view(np.float64)[:] *= 1.0 / gain

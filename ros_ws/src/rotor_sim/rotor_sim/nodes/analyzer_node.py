@@ -8,12 +8,23 @@ Cheap by design (it runs beside the simulator, 40 blocks and ~460 messages a sec
 are taken serialized and parsed straight to arrays, the small messages are published as
 serialized bytes (:mod:`rotor_sim.msgencode`; the same bytes rclpy would send), and the node
 is spun by rclpy's EventsExecutor (:data:`RotorSimNode.EXECUTOR`).
+
+Blocks are analysed in bursts: the subscription only queues a block's bytes, and a plane's
+queue goes through the analyzer when it holds the signal of the plane's next report
+(:meth:`PlaneAnalyzer.samples_to_report`), or, at the latest, one report period
+(``1 / update_rate`` s of wall time) after the oldest queued block arrived (a one-shot timer), and
+before every staleness check and on a stop.  A report is published when the block that completes
+it arrives, as before; what a block brings besides a report (a stream event) may come up to one
+report period later.  Each block is analysed in arrival order with its arrival time (staleness,
+the hold of stream events), so every output is what analysing it on arrival gives; the burst
+only lets the heavy code run warm, once per report instead of once per block.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import operator
 import time
 
 import numpy as np
@@ -28,7 +39,7 @@ from ..analysis import Level, PlaneAnalyzer, StreamEvent, WindowReport
 from ..analyzer_config import ANALYZER_DEFAULTS, ANALYZER_SETTINGS, AnalyzerConfig
 from .. import msgencode
 from ..blocks import BlockFormatError, FRAMES
-from ..msgdecode import MessageDecoder
+from ..msgdecode import MessageDecoder, block_samples
 from ..errors import ParameterError
 
 SPECTRUM_FIELDS = ("frequency", "forward", "backward", "x_power", "y_power")
@@ -56,6 +67,8 @@ SCALARS = (
     "sub_amplitude",
     "sub_ratio",
 )
+#: The :data:`SCALARS` of a report's features, in that order.
+_scalars = operator.attrgetter(*SCALARS)
 EVENT_HOLD = 2.0  # s of wall time a stream fault stays visible in /diagnostics
 
 
@@ -108,6 +121,11 @@ class AnalyzerNode(RotorSimNode):
             else ReliabilityPolicy.RELIABLE,
         )
         self.decoder = MessageDecoder()
+        # a block's bytes wait in its plane's queue at most this long (wall time, s)
+        self._flush_period = 1.0 / cfg.update_rate
+        self._flush_timer = self.create_timer(self._flush_period, self._flush_due)
+        self._flush_timer.cancel()  # armed by the first queued block
+        self._flush_armed = False
         self.planes = {}
         for p in planes:
             st = _PlaneState(PlaneAnalyzer(p, cfg))
@@ -119,16 +137,23 @@ class AnalyzerNode(RotorSimNode):
             st.pub_spec = rc.quiet_publisher(
                 self, PointCloud2, f"analysis/{p}/spectrum", rc.STATE_QOS
             )
-            st.pub_state = rc.quiet_publisher(self, String, f"analysis/{p}/state", rc.STATE_QOS)
-            st.pub_detections = rc.quiet_publisher(
-                self, DiagnosticArray, f"analysis/{p}/detections", rc.STATE_QOS
+            # the serialized outputs go straight to rclpy's publish of bytes (rc.raw_publish)
+            st.pub_state = rc.raw_publish(
+                rc.quiet_publisher(self, String, f"analysis/{p}/state", rc.STATE_QOS)
             )
-            st.pub_scalar = {
-                n: rc.quiet_publisher(self, Float64, f"analysis/{p}/{n}", rc.STATE_QOS)
+            st.pub_detections = rc.raw_publish(
+                rc.quiet_publisher(self, DiagnosticArray, f"analysis/{p}/detections", rc.STATE_QOS)
+            )
+            st.pub_scalar = [  # in the order of SCALARS
+                rc.raw_publish(
+                    rc.quiet_publisher(self, Float64, f"analysis/{p}/{n}", rc.STATE_QOS)
+                )
                 for n in SCALARS
-            }
+            ]
             self.planes[p] = st
-        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", rc.STATE_QOS)
+        self.pub_diag = rc.raw_publish(
+            self.create_publisher(DiagnosticArray, "/diagnostics", rc.STATE_QOS)
+        )
         self.create_timer(1.0, self._check_stale)
         self.get_logger().info(
             f"analysing {', '.join(planes)}: window {cfg.window:g} s, {cfg.update_rate:g} "
@@ -141,6 +166,36 @@ class AnalyzerNode(RotorSimNode):
         self.activity += 1
         st = self.planes[plane]
         st.received = True
+        st.queue.append((data, time.monotonic()))
+        st.queued += block_samples(data)
+        if st.queued >= st.analyzer.samples_to_report():
+            self._drain(st)
+        elif not self._flush_armed:
+            self._flush_armed = True
+            self._flush_timer.reset()
+
+    def _drain(self, st: "_PlaneState") -> None:
+        """Analyse the plane's queued blocks, in arrival order."""
+        queue, st.queue, st.queued = st.queue, [], 0
+        for data, arrived in queue:
+            self._analyse(st, data, arrived)
+        if self._flush_armed and not any(s.queue for s in self.planes.values()):
+            self._flush_armed = False
+            self._flush_timer.cancel()
+
+    def _drain_all(self) -> None:
+        for st in self.planes.values():
+            if st.queue:
+                self._drain(st)
+
+    def _flush_due(self) -> None:
+        # one report period after the oldest queued block arrived: whatever is queued goes now
+        self._flush_armed = False
+        self._flush_timer.cancel()
+        self._drain_all()
+
+    def _analyse(self, st: "_PlaneState", data: bytes, arrived: float) -> None:
+        plane = st.analyzer.name
         try:
             block = self.decoder.probe_block(data)
         except BlockFormatError as exc:
@@ -149,21 +204,27 @@ class AnalyzerNode(RotorSimNode):
                 StreamEvent(
                     Level.ERROR, f"{plane}: malformed block ({exc}); dropped", float("nan")
                 ),
+                arrived,
             )
             return
         usable = True
         for item in st.analyzer.push(block):
             if isinstance(item, StreamEvent):
                 usable &= item.level < Level.ERROR
-                self._event(plane, item)
+                self._event(plane, item, arrived)
             else:
                 self._report(plane, item)
         if usable:  # STALE means no *usable* data: faulty blocks do not keep a plane alive
-            st.last_rx = time.monotonic()
+            st.last_rx = arrived
 
-    def _event(self, plane: str, ev: StreamEvent) -> None:
+    def close(self) -> None:
+        """Analyse (and publish) what is still queued."""
+        self._drain_all()
+
+    def _event(self, plane: str, ev: StreamEvent, arrived: float) -> None:
         st = self.planes[plane]
-        st.event, st.event_until = ev, time.monotonic() + EVENT_HOLD
+        # held from the arrival of the block that raised it (not from when it was analysed)
+        st.event, st.event_until = ev, arrived + EVENT_HOLD
         # one call site per severity: rclpy refuses a call site whose severity changes between
         # calls
         if ev.level >= Level.ERROR:
@@ -198,17 +259,14 @@ class AnalyzerNode(RotorSimNode):
             st.pub_spec.publish(
                 rc.float64_cloud(stamp, frame, SPECTRUM_FIELDS, data, len(spec.frequency))
             )
-        for name, pub in st.pub_scalar.items():
-            value = getattr(f, name)
+        for publish, value in zip(st.pub_scalar, _scalars(f)):
             if math.isfinite(value):  # never publish NaN (e.g. eccentricity without a clearance)
-                pub.publish(msgencode.float64(value))
-        st.pub_state.publish(msgencode.string(rep.state.value))
+                publish(msgencode.float64(value))
+        st.pub_state(msgencode.string(rep.state.value))
         det = rep.detection
         detector_states = tuple(s.state for s in det.statuses) + det.claims
         # the window's detector statuses, stamped at the window's end (stream time)
-        st.pub_detections.publish(
-            msgencode.diagnostic_array(stamp, self._detector_statuses(plane, det))
-        )
+        st.pub_detections(msgencode.diagnostic_array(stamp, self._detector_statuses(plane, det)))
         if detector_states != st.detector_states:
             st.detector_states = detector_states
             self._publish_status(plane)
@@ -237,6 +295,11 @@ class AnalyzerNode(RotorSimNode):
 
     def _check_stale(self) -> None:
         now = time.monotonic()
+        for st in self.planes.values():
+            # judged on every block that arrived, as if analysed on arrival (the queue can only
+            # make last_rx later, so it matters only to a plane that would be stale without it)
+            if st.queue and now - st.last_rx > self.stale_timeout:
+                self._drain(st)
         for plane, st in self.planes.items():
             if now - st.last_rx > self.stale_timeout:
                 if not st.stale and st.received:
@@ -288,9 +351,7 @@ class AnalyzerNode(RotorSimNode):
         ]
         if st.report is not None and st.report.detection is not None and not st.stale:
             statuses += self._detector_statuses(plane, st.report.detection)
-        self.pub_diag.publish(
-            msgencode.diagnostic_array(self.get_clock().now().nanoseconds, statuses)
-        )
+        self.pub_diag(msgencode.diagnostic_array(self.get_clock().now().nanoseconds, statuses))
 
 
 @dataclasses.dataclass
@@ -301,7 +362,10 @@ class _PlaneState:
     pub_state: object = None
     pub_detections: object = None
     detector_states: tuple = ()
-    pub_scalar: dict = dataclasses.field(default_factory=dict)
+    pub_scalar: list = dataclasses.field(default_factory=list)
+    #: (serialized block, arrival time) not analysed yet, and their samples
+    queue: list = dataclasses.field(default_factory=list)
+    queued: int = 0
     last_spectrum: float = -math.inf
     report: WindowReport | None = None
     event: StreamEvent | None = None

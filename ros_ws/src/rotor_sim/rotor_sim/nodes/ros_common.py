@@ -102,6 +102,17 @@ def quiet_publisher(node: Node, msg_type, topic: str, qos: QoSProfile):
     )
 
 
+def raw_publish(pub):
+    """A function that publishes serialized messages (``bytes``) on ``pub``.
+
+    rclpy's own publish of bytes, without :meth:`rclpy.publisher.Publisher.publish`'s type
+    dispatch (for a node that publishes hundreds of serialized messages a second); the publisher
+    must outlive the function.  ``pub.publish`` where this rclpy has no such call.
+    """
+    handle = getattr(pub, "handle", None)
+    return getattr(handle, "publish_raw", None) or pub.publish
+
+
 # -- parameters ---------------------------------------------------------------
 @dataclass(frozen=True)
 class ParamDef:
