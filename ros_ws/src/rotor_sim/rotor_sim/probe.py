@@ -211,7 +211,23 @@ _TWO_PI = 2.0 * math.pi
 _M, _E = math.frexp(_TWO_PI)
 _TWO_PI_HI = math.ldexp(math.floor(math.ldexp(_M, 26)), _E - 26)
 _TWO_PI_LO = _TWO_PI - _TWO_PI_HI
-_EXACT_TURNS = float(1 << 26)
+
+
+#: Angles below this (rad) take the exact fast remainder: k < 2**25 turns, so every product in
+#: it is exact; beyond (or below 0, or NaN) the floating remainder.
+_FAST_LIMIT = float(1 << 25) * _TWO_PI
+
+
+@njit(cache=True, inline="always")
+def _wrap_fast(theta):
+    """:func:`wrap_phase` for ``0 <= theta < _FAST_LIMIT`` (the caller checks)."""
+    k = np.floor(theta / _TWO_PI)
+    ph = (theta - k * _TWO_PI_HI) - k * _TWO_PI_LO
+    # the quotient's rounding can leave the remainder one turn out of range: then the remainder
+    # of k -+ 1 (both worked out and one selected: no branch, so the loop stays vectorised)
+    below = (theta - (k - 1.0) * _TWO_PI_HI) - (k - 1.0) * _TWO_PI_LO
+    above = (theta - (k + 1.0) * _TWO_PI_HI) - (k + 1.0) * _TWO_PI_LO
+    return below if ph < 0.0 else (above if ph >= _TWO_PI else ph)
 
 
 @njit(cache=True)
@@ -222,18 +238,9 @@ def wrap_phase(theta):
     Bit for bit ``theta % (2 pi)`` (tested), without the floating remainder instruction, which
     costs a quarter of the simulator's probe pass.
     """
-    k = math.floor(theta / _TWO_PI)
-    if 0.0 <= theta and k < _EXACT_TURNS:
-        ph = (theta - k * _TWO_PI_HI) - k * _TWO_PI_LO
-        # the quotient's rounding can leave the remainder one turn out of range: redo with k -+ 1
-        if ph < 0.0:
-            k -= 1.0
-            ph = (theta - k * _TWO_PI_HI) - k * _TWO_PI_LO
-        elif ph >= _TWO_PI:
-            k += 1.0
-            ph = (theta - k * _TWO_PI_HI) - k * _TWO_PI_LO
-    else:  # a negative angle (a few ulps below 0 at most) or beyond 67 million turns
-        ph = theta % _TWO_PI
+    if 0.0 <= theta < _FAST_LIMIT:
+        return _wrap_fast(theta)
+    ph = theta % _TWO_PI  # a negative angle (a few ulps below 0 at most), a huge one, NaN
     if ph >= _TWO_PI:  # a tiny negative theta rounds up to 2 pi
         ph = 0.0
     return ph
@@ -263,37 +270,47 @@ def _probe_points(
     ``px_theta``/``py_theta`` are the shaft angles at which the runout high spot passes each
     probe (CCW from -y, like theta); ``noise`` is ``(blocks, 2, block)`` (X, Y) or empty (none).
     """
-    noisy = noise.shape[0] > 0
-    t0 = 0.0
-    finite = True
-    j = block  # index within the block
-    b = -1
-    for i in range(x.shape[0]):
-        if j == block:
-            j = 0
-            b += 1
-            t0 = t[i]
-        rx = x[i] * ax + y[i] * ay
-        ry = x[i] * bx + y[i] * by
-        if gap != 0.0:
-            rx = rx + gap
-            ry = ry + gap
-        if runout != 0.0:
-            rx = rx + runout * math.cos(theta[i] - runout_phase - px_theta)
-            ry = ry + runout * math.cos(theta[i] - runout_phase - py_theta)
-        if noisy:
-            rx = rx + noise[b, 0, j]
-            ry = ry + noise[b, 1, j]
-        j += 1
-        ph = wrap_phase(theta[i])
-        ti = t[i] - t0
-        out[i, 0] = ti
-        out[i, 1] = rx
-        out[i, 2] = ry
-        out[i, 3] = ph
-        if not (math.isfinite(rx) and math.isfinite(ry) and math.isfinite(ph + ti)):
-            finite = False
-    return finite
+    # One simple loop per column and term, each vectorised by the compiler, in the order of
+    # the arithmetic: the same sums as one loop adding the terms sample by sample.
+    n = x.shape[0]
+    for s in range(0, n, block):
+        t0 = t[s]
+        for i in range(s, min(s + block, n)):
+            out[i, 0] = t[i] - t0
+    for i in range(n):
+        out[i, 1] = x[i] * ax + y[i] * ay
+        out[i, 2] = x[i] * bx + y[i] * by
+    if gap != 0.0:
+        for i in range(n):
+            out[i, 1] = out[i, 1] + gap
+            out[i, 2] = out[i, 2] + gap
+    if runout != 0.0:
+        for i in range(n):
+            out[i, 1] = out[i, 1] + runout * math.cos(theta[i] - runout_phase - px_theta)
+            out[i, 2] = out[i, 2] + runout * math.cos(theta[i] - runout_phase - py_theta)
+    if noise.shape[0] > 0:
+        for i in range(n):
+            b = i // block
+            j = i - b * block
+            out[i, 1] = out[i, 1] + noise[b, 0, j]
+            out[i, 2] = out[i, 2] + noise[b, 1, j]
+    slow = False
+    for i in range(n):
+        th = theta[i]
+        fast = 0.0 <= th < _FAST_LIMIT
+        # a remainder instruction in this loop would slow every sample: the rare others below
+        out[i, 3] = _wrap_fast(th) if fast else 0.0
+        slow |= not fast
+    if slow:
+        for i in range(n):
+            th = theta[i]
+            if not 0.0 <= th < _FAST_LIMIT:
+                out[i, 3] = wrap_phase(th)
+    # all finite <=> the sum of every value times 0 is 0 (an inf or NaN makes it NaN)
+    acc = 0.0
+    for i in range(n):
+        acc += out[i, 1] * 0.0 + out[i, 2] * 0.0 + (out[i, 3] + out[i, 0]) * 0.0
+    return acc == 0.0
 
 
 def probes_to_xy(px, py, x_angle: float = 45.0, y_angle: float = -45.0):
