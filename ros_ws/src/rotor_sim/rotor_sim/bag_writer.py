@@ -105,17 +105,18 @@ class _FileStats:
     count: int = 0
     topic_counts: dict = field(default_factory=dict)
 
-    def add(self, topics, log_time: int) -> None:
-        """Count one message of each of ``topics`` at ``log_time`` (ns)."""
+    def add(self, topics, log_time: int, last_time: int | None = None) -> None:
+        """Count one message of each of ``topics``, logged at ``log_time`` (ns) or, with
+        ``last_time``, between the two (ns): the file's time span takes in both."""
         self.count += len(topics)
         for topic in topics:
             self.topic_counts[topic] = self.topic_counts.get(topic, 0) + 1
+        last = log_time if last_time is None else last_time
         if self.start is None:
-            self.start = self.end = log_time
-        elif log_time < self.start:
-            self.start = log_time
-        elif log_time > self.end:
-            self.end = log_time
+            self.start, self.end = log_time, last
+        else:
+            self.start = min(self.start, log_time)
+            self.end = max(self.end, last)
 
 
 class BagWriter:
@@ -299,17 +300,24 @@ class BagWriter:
             return
         channels = self._channels
         add = self._writer.add_messages
-        stats = self.files[-1]
-        counts = self.counts
-        for messages, log_time in blocks:
-            try:
+        written: list[str] = []
+        first = last = None
+        try:
+            for messages, log_time in blocks:
                 add([(channels[topic], data) for topic, data in messages], log_time, log_time)
-            except OSError as exc:
-                self._guard_failed(exc)
-            topics = [topic for topic, _ in messages]
-            stats.add(topics, log_time)
-            for topic in topics:
-                counts[topic] += 1
+                if messages:
+                    written += [topic for topic, _ in messages]
+                    first = log_time if first is None else min(first, log_time)
+                    last = log_time if last is None else max(last, log_time)
+        except OSError as exc:
+            self._guard_failed(exc)
+        finally:
+            # counted once per call: the messages of every block the file took before a failure
+            if written:
+                self.files[-1].add(written, first, last)
+                counts = self.counts
+                for topic in written:
+                    counts[topic] += 1
 
     def flush(self) -> None:
         """Push completed chunks to the disk (a crash after this loses only the open chunk)."""

@@ -183,6 +183,15 @@ class McapWriter:
         head = _MESSAGE_HEAD.size
         buf = self._buf
         pos = self._pos
+        # every message of the call has the same log time: the chunk's time span once
+        if self._chunk_messages:
+            if log_time < self._chunk_start:
+                self._chunk_start = log_time
+            if log_time > self._chunk_end:
+                self._chunk_end = log_time
+        else:
+            self._chunk_start = log_time
+            self._chunk_end = max(0, log_time)
         for channel_id, data in messages:
             index = self._index.get(channel_id)
             if index is None:
@@ -203,20 +212,15 @@ class McapWriter:
             )
             buf[pos + head : end] = data
             pos = end
-            if self._chunk_messages:
-                if log_time < self._chunk_start:
-                    self._chunk_start = log_time
-                if log_time > self._chunk_end:
-                    self._chunk_end = log_time
-            else:
-                self._chunk_start = log_time
-                self._chunk_end = max(0, log_time)
             self._chunk_messages += 1
             counts[channel_id] = counts.get(channel_id, 0) + 1
             if pos > self._chunk_size:
                 self._pos = pos
                 self._finish_chunk()
                 pos = 0
+                # the next message of the call, if any, opens the new chunk's span
+                self._chunk_start = log_time
+                self._chunk_end = max(0, log_time)
         self._pos = pos
 
     # -- chunks and the summary ------------------------------------------------------------
