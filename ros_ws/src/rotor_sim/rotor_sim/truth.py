@@ -341,9 +341,7 @@ class TruthEvaluator:
         :meth:`evaluate` per block, bit for bit (the same kernel, block after block).
         """
         starts = range(0, len(t), block)
-        # at least SAMPLES_PER_REV samples per revolution (all of them at low speed)
-        every = np.array([_every(t[s : s + block], float(omega[s + block - 1])) for s in starts])
-        values = np.empty((len(every), 2, _NF))
+        values = np.empty((len(starts), 2, _NF))
         _truth_blocks(
             self._ring_t,
             self._ring_g,
@@ -353,64 +351,67 @@ class TruthEvaluator:
             theta,
             t,
             state,
+            omega,
             self._axes,
-            every,
             block,
             values,
         )
-        self._pos = (self._pos + len(every)) % self._cap
-        return [
-            self._truth(
-                values[i], t[s + block - 1], state[s : s + block], omega, s, block, params, packed
+        self._pos = (self._pos + len(starts)) % self._cap
+        # asked of the parameters once per call, not per block
+        rub = params.rub_clearance > 0.0
+        c, fn, u = params.clearance, params.natural_frequency, params.unbalance
+        truths = []
+        for i, s in enumerate(starts):
+            e = s + block
+            v = values[i]
+            w = float(omega[e - 1])
+            speed = w / (2 * math.pi)
+            contact = 0.0
+            if rub:
+                forces = np.empty((block, 2))
+                model.contact_forces(state[s:e], omega[s:e], packed, forces)
+                contact = float(forces[:, 0].max())
+            xj, yj = float(state[e - 1, 4]), float(state[e - 1, 5])
+            regime = classify(
+                contact,
+                v[1, 12] / c,
+                v[1, 13],
+                speed,
+                fn,
+                v[0, 10] / u if u > 0 else 0.0,
+                float(t[e - 1]) >= SETTLE_TIME,
             )
-            for i, s in enumerate(starts)
-        ]
-
-    @staticmethod
-    def _truth(values, t_last, state, omega, start, block, params, packed) -> Truth:
-        """The block's :class:`Truth` from its fitted ``values`` (the regime, the contact)."""
-        w = float(omega[start + block - 1])
-        speed = w / (2 * math.pi)
-        contact = 0.0
-        if params.rub_clearance > 0.0:
-            forces = np.empty((block, 2))
-            model.contact_forces(state, omega[start : start + block], packed, forces)
-            contact = float(forces[:, 0].max())
-        xj, yj = float(state[-1, 4]), float(state[-1, 5])
-        jv = values[1]
-        regime = classify(
-            contact,
-            jv[12] / params.clearance,
-            jv[13],
-            speed,
-            params.natural_frequency,
-            values[0, 10] / params.unbalance if params.unbalance > 0 else 0.0,
-            float(t_last) >= SETTLE_TIME,
-        )
-        return Truth(
-            regime=regime,
-            speed=speed,
-            eccentricity=math.hypot(xj, yj) / params.clearance,
-            attitude=math.degrees(math.atan2(xj, -yj)),
-            contact_force=contact,
-            values=values,
-        )
+            truths.append(
+                Truth(
+                    regime=regime,
+                    speed=speed,
+                    eccentricity=math.hypot(xj, yj) / c,
+                    attitude=math.degrees(math.atan2(xj, -yj)),
+                    contact_force=contact,
+                    values=v,
+                )
+            )
+        return truths
 
 
-def _every(t: np.ndarray, omega: float) -> int:
-    """The fit's sample step for a block at times ``t`` (s) ending at speed ``omega`` (rad/s)."""
-    period = (t[-1] - t[0]) / (len(t) - 1) if len(t) > 1 else 1.0
+@njit(cache=True)
+def _every(t, omega):
+    """The fit's sample step for a block at times ``t`` (s) ending at speed ``omega`` (rad/s).
+
+    At least SAMPLES_PER_REV samples per revolution (all of them at low speed).
+    """
+    n = t.shape[0]
+    period = (t[n - 1] - t[0]) / (n - 1) if n > 1 else 1.0
     return max(1, int(2 * math.pi / (max(abs(omega), 1e-9) * period) // SAMPLES_PER_REV))
 
 
 @njit(cache=True)
-def _truth_blocks(ring_t, ring_g, ring_b, ring_zz, pos, theta, t, state, axes, every, block, out):
-    """:func:`_truth_update` of consecutive blocks of ``block`` samples, ``every[i]`` for the i-th.
-
-    Ring slot after ring slot from ``pos``; ``out`` is ``(blocks, 2, len(PLANE_FIELDS))``.
-    """
+def _truth_blocks(ring_t, ring_g, ring_b, ring_zz, pos, theta, t, state, omega, axes, block, out):
+    """:func:`_truth_update` of consecutive blocks of ``block`` samples, each with its own
+    :func:`_every`, ring slot after ring slot from ``pos``; ``out`` is
+    ``(blocks, 2, len(PLANE_FIELDS))``."""
     cap = ring_t.shape[0]
-    for i in range(every.shape[0]):
+    for i in range(out.shape[0]):
         s = i * block
         e = s + block
         _truth_update(
@@ -423,7 +424,7 @@ def _truth_blocks(ring_t, ring_g, ring_b, ring_zz, pos, theta, t, state, axes, e
             t[s:e],
             state[s:e],
             axes,
-            every[i],
+            _every(t[s:e], omega[e - 1]),
             out[i],
         )
         pos = (pos + 1) % cap
