@@ -29,7 +29,7 @@ import time
 from pathlib import Path
 
 from rotor_sim import dataset
-from rotor_sim.rig_bag import wire_form, write_bag
+from rotor_sim.rig_bag import BATCH_BLOCKS, wire_form, write_bag
 from rotor_sim.rig_topics import block_messages
 from rotor_sim.scenario import load, parse
 from rotor_sim.simulator_config import SimulatorConfig, scenario_values
@@ -60,13 +60,17 @@ def median_time(fn, repeats: int) -> float:
 
 
 def stream_only(cfg: SimulatorConfig, messages: bool) -> None:
+    """The stream (and its messages) as write_bag makes them, in batches, without the bag."""
     s = cfg.make_stream()
     end = int(round(cfg.duration * 1e9))
     while s.time_ns < end:
-        b = s.next_block()
+        blocks = s.next_blocks(BATCH_BLOCKS, end)
+        if not blocks:
+            break
         if messages:
-            for _, data in block_messages(s, b):
-                wire_form(data)
+            for b in blocks:
+                for _, data in block_messages(s, b):
+                    wire_form(data)
 
 
 def bag_once(cfg: SimulatorConfig, compression: str):
