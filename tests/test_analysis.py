@@ -328,6 +328,62 @@ def test_probe_block_parser_equals_the_generic_decoder():
     assert direct(good)[0] == "ok" and dec.probe_block(good).points is not None
 
 
+def test_repeated_block_headers_are_read_as_when_new():
+    """The decoder's header cache: blocks of other frames, sizes and stamps, in any order."""
+    from rotor_sim.blocks import serialize
+    from rotor_sim.msgdecode import MessageDecoder, block_samples
+
+    def fields(b):
+        return (
+            b.stamp_ns,
+            b.frame_id,
+            b.t.tobytes(),
+            b.x.tobytes(),
+            b.y.tobytes(),
+            b.phase.tobytes(),
+        )
+
+    t, x, y, p = _whirl_signal(0.05, FS)
+    msgs = []
+    for i, (frame, n) in enumerate(
+        [("rotor_sim/disc_probes", 80)] * 2 + [("j", 80), ("j", 3)] * 3
+    ):
+        block = ProbeBlock(1_000_000 * i + 7, t[:n], x[:n], y[:n], p[:n])
+        msgs.append((serialize(block, frame), n))
+    msgs.append((msgs[0][0][:-1], 80))  # one byte short: is_dense missing
+    cached = MessageDecoder()
+    for data, n in msgs:
+        try:
+            got = fields(cached.probe_block(data))
+        except Exception as exc:  # noqa: BLE001 - the same error either way
+            got = str(exc)
+        try:
+            want = fields(MessageDecoder().probe_block(data))
+        except Exception as exc:  # noqa: BLE001
+            want = str(exc)
+        assert got == want
+        assert block_samples(data) == n
+    assert block_samples(b"") == block_samples(b"\x00\x01\x00\x00" + b"\xff" * 9) == 0
+
+
+def test_blocks_pushed_in_bursts_give_the_reports_of_blocks_pushed_one_by_one():
+    """samples_to_report: a caller that holds blocks until then gets every report, unchanged."""
+    t, x, y, p = _whirl_signal(3.0, FS)
+    cfg = AnalysisConfig(window=0.5, update_rate=10.0)
+    one, burst = PlaneAnalyzer("j", cfg), PlaneAnalyzer("j", cfg)
+    a, b, queue, queued = [], [], [], 0
+    for blk in blocks_from_arrays(t, x, y, p, block_samples=300):
+        a += [i.features for i in one.push(blk) if isinstance(i, WindowReport)]
+        queue.append(blk)
+        queued += len(blk)
+        if queued >= burst.samples_to_report():
+            for q in queue:
+                b += [i.features for i in burst.push(q) if isinstance(i, WindowReport)]
+            queue, queued = [], 0
+        assert len(b) == len(a)  # no report waits in the queue
+    assert repr(a) == repr(b) and len(a) > 10  # (repr: NaN eccentricity without a clearance)
+
+
 # -- serialized outputs decode to what was meant ------------------------------------------------
 def test_msgencode_messages_decode_with_the_generic_decoder():
     from rotor_sim import msgencode

@@ -115,6 +115,17 @@ def test_serialized_outputs_are_what_rclpy_sends():
         assert msgencode.float64(v) == serialize_message(Float64(data=v))
     for text in ("", "abc", "oil_whirl", "subsynchronous"):
         assert msgencode.string(text) == serialize_message(String(data=text))
+    from rotor_sim.nodes import ros_common as rc
+
+    names = ("frequency", "forward", "backward", "x_power", "y_power")
+    for frame in ("rotor_sim/disc_probes", "", "a", "ab", "abc"):
+        for width in (0, 1, 3, 501):
+            data = np.random.default_rng(width).standard_normal(width * len(names)).tobytes()
+            msg = rc.float64_cloud(1_234_567_890_123, frame, names, data, width)
+            got = msgencode.float64_cloud(1_234_567_890_123, frame, names, data, width)
+            # the same length and message (Fast-CDR leaves its padding bytes uninitialised)
+            assert len(got) == len(serialize_message(msg))
+            assert deserialize_message(got, PointCloud2) == msg
     rng = np.random.default_rng(2)
 
     def text():

@@ -6,6 +6,7 @@ building the objects) cost more than the rest of publishing.  The bytes are what
 ``rclpy.serialization.serialize_message`` makes (XCDR1, little endian; tested against it):
 
 * ``std_msgs/Float64`` (:func:`float64`), ``std_msgs/String`` (:func:`string`);
+* ``sensor_msgs/PointCloud2`` of float64 fields (:func:`float64_cloud`);
 * ``diagnostic_msgs/DiagnosticArray`` (:func:`diagnostic_array`), whose key/value texts follow
   :func:`diagnostic_values`, the one formatting rule of every rotor_sim diagnostic.
 """
@@ -110,6 +111,56 @@ def diagnostic_array(stamp_ns: int, statuses: Iterable[Status], frame_id: str = 
             parts += (pad, enc, pad2, struct.pack("<I", len(raw)), raw)
             off += len(pad2) + 4 + len(raw)
     return b"".join(parts)
+
+
+@functools.lru_cache(maxsize=64)
+def _cloud_layout(frame_id: str, names: tuple[str, ...]) -> tuple[bytes, bytes]:
+    """The parts of a float64 PointCloud2 around its stamp, width and points (see below)."""
+    head = bytearray()
+    _put_string(head, frame_id)  # after the 8-byte stamp: the offsets match
+    fields = bytearray(head)
+    _align4(fields)
+    fields += b"\0" * 4  # height, then width: filled in per message
+    fields += b"\0" * 4
+    fields += _U32.pack(len(names))
+    for i, name in enumerate(names):
+        _put_string(fields, name)
+        _align4(fields)
+        fields += _U32.pack(8 * i) + bytes((8,))  # offset, datatype FLOAT64
+        _align4(fields)
+        fields += _U32.pack(1)  # count
+    fields.append(0)  # is_bigendian
+    _align4(fields)
+    return bytes(head), bytes(fields[len(head) :])
+
+
+def float64_cloud(
+    stamp_ns: int, frame_id: str, names: Sequence[str], data: bytes, width: int
+) -> bytes:
+    """A serialized unorganised ``sensor_msgs/PointCloud2`` of little-endian float64 fields.
+
+    The message :func:`rotor_sim.nodes.ros_common.float64_cloud` builds, as rclpy serializes it:
+    one point of ``len(names)`` float64 fields (``count`` 1) per ``width``, ``data`` their
+    bytes, ``is_dense`` true.
+    """
+    names = tuple(names)
+    head, fields = _cloud_layout(frame_id, names)
+    sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
+    step = 8 * len(names)
+    fields = bytearray(fields)
+    # height and width, after the padding that follows the frame id
+    struct.pack_into("<II", fields, -len(head) % 4, 1, width)
+    return b"".join(
+        (
+            CDR_LE,
+            struct.pack("<iI", sec, nsec),
+            head,
+            fields,
+            struct.pack("<III", step, step * width, len(data)),
+            data,
+            b"\x01",  # is_dense
+        )
+    )
 
 
 def _align4(out: bytearray) -> None:

@@ -15,6 +15,7 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 import scipy.fft
+from numba import njit
 
 # scipy.fft and numpy.fft are the same pocketfft (identical results); scipy's call costs less.
 _fft = scipy.fft.fft
@@ -179,6 +180,27 @@ class FullSpectrum:
         return p / m if m > 0 else p
 
 
+@njit(cache=True)
+def _windowed(z, mean, wz, out):
+    """``out = (z - mean) * wz`` (``wz`` a real window as complex): numpy's values, one pass.
+
+    The complex product by ``w + 0j`` is ``(re w, im w)`` rounded once, however it is evaluated.
+    """
+    for i in range(z.size):
+        out[i] = (z[i] - mean) * wz[i]
+
+
+@njit(cache=True)
+def _scale_and_mirror(z, scale, zm):
+    """``z *= scale`` (re and im), then ``zm = conj(z[0], z[-1], z[-2], ...)`` (``zm.size``)."""
+    n = z.size
+    for i in range(n):
+        z[i] = complex(z[i].real * scale, z[i].imag * scale)
+    zm[0] = z[0].conjugate()
+    for k in range(1, zm.size):
+        zm[k] = z[n - k].conjugate()
+
+
 def full_spectrum(
     x: np.ndarray,
     y: np.ndarray,
@@ -208,18 +230,15 @@ def full_spectrum(
     _, gain, wz = _hann(n)
     mx, my = (x.mean(), y.mean()) if mean is None else mean
     # ((x - mx) + i (y - my)) w, then its transform in place
-    buf = np.subtract(x + 1j * y if z is None else z, complex(mx, my))
-    np.multiply(buf, wz, out=buf)
+    buf = np.empty(n, dtype=complex)
+    _windowed(x + 1j * y if z is None else z, complex(mx, my), wz, buf)
     z = _fft_inplace(buf)
     # z / gain: numpy divides a complex by a real as (re, im) times 1 / gain; so does this,
     # without the general complex division
-    z.view(np.float64)[:] *= 1.0 / gain
     nh = n // 2 + 1
-    zp = z[:nh]
     zm = np.empty(nh, dtype=complex)  # conj(Z[-k]): Z[0], Z[n-1], Z[n-2], ...
-    zm[0] = z[0]
-    zm[1:] = z[: n - nh : -1]
-    np.conjugate(zm, out=zm)
+    _scale_and_mirror(z, 1.0 / gain, zm)
+    zp = z[:nh]
     freq = _bin_frequencies(n, float(sample_rate))
     return FullSpectrum(freq, np.abs(zp), np.abs(zm), (zp, zm))
 

@@ -134,8 +134,8 @@ class AnalyzerNode(RotorSimNode):
             st.sub = self.create_subscription(
                 PointCloud2, f"probes/{p}", lambda m, p=p: self._on_block(p, m), qos, raw=True
             )
-            st.pub_spec = rc.quiet_publisher(
-                self, PointCloud2, f"analysis/{p}/spectrum", rc.STATE_QOS
+            st.pub_spec = rc.raw_publish(
+                rc.quiet_publisher(self, PointCloud2, f"analysis/{p}/spectrum", rc.STATE_QOS)
             )
             # the serialized outputs go straight to rclpy's publish of bytes (rc.raw_publish)
             st.pub_state = rc.raw_publish(
@@ -256,8 +256,8 @@ class AnalyzerNode(RotorSimNode):
                 spec.normalized_power("y"),
             )
             data = np.ascontiguousarray(np.column_stack(cols), dtype="<f8").tobytes()
-            st.pub_spec.publish(
-                rc.float64_cloud(stamp, frame, SPECTRUM_FIELDS, data, len(spec.frequency))
+            st.pub_spec(
+                msgencode.float64_cloud(stamp, frame, SPECTRUM_FIELDS, data, len(spec.frequency))
             )
         for publish, value in zip(st.pub_scalar, _scalars(f)):
             if math.isfinite(value):  # never publish NaN (e.g. eccentricity without a clearance)
