@@ -231,8 +231,9 @@ def test_metadata_yaml_text_is_pyyamls_safe_dump(tmp_path):
 
 @pytest.mark.parametrize("max_file_size", [0, 3000])
 def test_write_block_is_write_for_each(tmp_path, max_file_size):
-    """BagWriter.write_block (the offline writer's per-block call) makes the bag write() makes,
-    with and without file splits (a split may fall between two messages of a block)."""
+    """BagWriter.write_block (a block at a time) and write_blocks (a batch of blocks, the offline
+    writer's call) make the bag write() makes, with and without file splits (a split may fall
+    between two messages of a block) and with chunks that end inside a block and a batch."""
     from rotor_sim.bag_reader import TopicInfo
     from rotor_sim.bag_writer import BagWriter
 
@@ -242,12 +243,15 @@ def test_write_block_is_write_for_each(tmp_path, max_file_size):
         for k in range(40)
     ]
     out = {}
-    for mode in ("each", "block"):
+    for mode in ("each", "block", "batch"):
         d = tmp_path / mode / "bag"  # the same name: it is written into the files
         with BagWriter(d, "none", max_file_size=max_file_size, chunk_size=1000) as w:
             for t in topics:
                 w.add_topic(t)
-            for t, msgs in blocks:
+            if mode == "batch":  # batches of 7 blocks, the last one short
+                for i in range(0, len(blocks), 7):
+                    w.write_blocks([(msgs, t) for t, msgs in blocks[i : i + 7]])
+            for t, msgs in blocks if mode != "batch" else ():
                 if mode == "block":
                     w.write_block(msgs, t)
                 else:
@@ -257,6 +261,8 @@ def test_write_block_is_write_for_each(tmp_path, max_file_size):
         meta = (d / "metadata.yaml").read_text()
         out[mode + "_meta"] = meta[: meta.index("custom_data")]
     assert out["block"] == out["each"]
+    assert out["batch"] == out["each"]
     assert out["block_meta"] == out["each_meta"]
+    assert out["batch_meta"] == out["each_meta"]
     if max_file_size:
         assert len(out["each"]) > 1
