@@ -77,7 +77,18 @@ def _dump_yaml(data, **options) -> str:
 
 def dump_qos(profiles: Sequence[dict]) -> str:
     """The channel-metadata form: the YAML sequence as one string (every rosbag2 mcap plugin)."""
-    return _dump_yaml([dict(p) for p in profiles], default_flow_style=False).strip()
+    key = repr(profiles)  # a bag's topics share a few profiles: each is emitted once per process
+    text = _QOS_TEXT.get(key)
+    if text is None:
+        if len(_QOS_TEXT) >= 64:
+            _QOS_TEXT.clear()
+        text = _QOS_TEXT[key] = _dump_yaml(
+            [dict(p) for p in profiles], default_flow_style=False
+        ).strip()
+    return text
+
+
+_QOS_TEXT: dict[str, str] = {}
 
 
 def _qos_sequence(profiles: Sequence[dict]) -> list[dict]:

@@ -142,17 +142,24 @@ class _CdrLayout:
         self.frame = bytes(body[8 : self.dims_at])
 
 
+#: Bytes of a serialized block besides its frame, middle and data: encapsulation 4, stamp 8,
+#: height and width 8, point_step, row_step and the data's length 12, is_dense 1.
+_FIXED_SIZE = 4 + 8 + 8 + 12 + 1
+
+
 @functools.lru_cache(maxsize=64)
 def _layout(frame_id: str) -> _CdrLayout:
     return _CdrLayout(frame_id)
 
 
-def serialize(block: ProbeBlock, frame_id: str) -> bytes:
+def serialize(block: ProbeBlock, frame_id: str, align: int = 1) -> bytes:
     """A probe block as the serialized (CDR) ``sensor_msgs/PointCloud2`` ROS 2 publishes.
 
     The same message ``rclpy.serialization.serialize_message`` makes, of the same length (tested
     by deserializing with rclpy; only padding bytes differ, which Fast-CDR leaves uninitialised
     and we zero), at a fraction of the cost: the simulator publishes these bytes directly.
+    ``align`` > 1 pads the message with zeros to a multiple of that many bytes, in the same copy
+    (what :func:`rotor_sim.rig_bag.wire_form` adds).
     """
     lay = _layout(frame_id)
     if block.points is not None and block.points.flags.c_contiguous:
@@ -172,7 +179,8 @@ def serialize(block: ProbeBlock, frame_id: str) -> bytes:
             lay.middle,
             struct.pack("<III", POINT_STEP, POINT_STEP * n, len(data)),
             data,
-            b"\x01",
+            b"\x01"
+            + b"\0" * (-(_FIXED_SIZE + len(lay.frame) + len(lay.middle) + len(data)) % align),
         )
     )
 

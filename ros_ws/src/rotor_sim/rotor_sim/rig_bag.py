@@ -35,6 +35,10 @@ def topic_name(namespace: str, name: str) -> str:
     return f"{ns}/{name}"
 
 
+#: rmw_fastrtps pads every serialized payload to a multiple of this many bytes.
+WIRE_ALIGN = 4
+
+
 def wire_form(data: bytes) -> bytes:
     """A serialized message as Fast DDS sends it, and so as a live recording holds it.
 
@@ -42,7 +46,7 @@ def wire_form(data: bytes) -> bytes:
     a 16153-byte probe block arrives as 16156 bytes, a 72-byte shaft message unchanged); the
     padding lies after the last field, so every CDR reader ignores it.
     """
-    pad = -len(data) % 4
+    pad = -len(data) % WIRE_ALIGN
     return data + b"\0" * pad if pad else data
 
 
@@ -93,7 +97,10 @@ def write_bag(
             writer.write_blocks(
                 [
                     (
-                        [(names[key], wire_form(data)) for key, data in block_messages(stream, b)],
+                        [
+                            (names[key], wire_form(data))
+                            for key, data in block_messages(stream, b, align=WIRE_ALIGN)
+                        ],
                         b.end_ns,
                     )
                     for b in blocks

@@ -50,14 +50,15 @@ TRUTH_HARDWARE_ID = "rotor_sim/model"
 
 
 def block_messages(
-    stream: RigStream, block: RigBlock, clock: bool = True, truth: bool = True
+    stream: RigStream, block: RigBlock, clock: bool = True, truth: bool = True, align: int = 1
 ) -> list[tuple[str, bytes]]:
     """``[(key of TOPICS, CDR bytes), ...]`` of one block, in publication order.
 
     Probe planes lost to a dropout are absent; ``truth/events`` only when an event started or
-    ended in the block.
+    ended in the block.  ``align`` > 1 pads the probe blocks to a multiple of that many bytes
+    as they are made (the offline writer's wire form, without a second copy).
     """
-    out = [(plane, serialize(pb, FRAMES[plane])) for plane, pb in block.planes.items()]
+    out = [(plane, serialize(pb, FRAMES[plane], align)) for plane, pb in block.planes.items()]
     out.append(("shaft", serialize_shaft(block.last_ns, block.theta, block.omega)))
     if clock:
         out.append(("clock", serialize_clock(block.end_ns)))
