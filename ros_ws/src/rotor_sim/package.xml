@@ -2,7 +2,7 @@
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
   <name>rotor_sim</name>
-  <version>0.1.0</version>
+  <version>0.2.0</version>
   <description>Virtual rotor rig: a Jeffcott rotor on short journal bearings (uncavitated and pi-film), streamed as proximity-probe blocks, with spectra, whirl detection and MCAP recording.</description>
   <maintainer email="rotor-sim@example.com">rotor_sim developers</maintainer>
   <license>Apache-2.0</license>

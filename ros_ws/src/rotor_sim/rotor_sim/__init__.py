@@ -5,4 +5,4 @@ rclpy; the ``*_node`` modules adapt them to ROS 2.  Importing this package has
 no side effects.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
