@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from .blocks import ProbeBlock
-from .continuity import StreamContinuity, Verdict
+from .continuity import StreamContinuity, Verdict, digest_step, sample_digest
 from .detectors import Detection, DetectorBank, DetectorConfig
 from .errors import ParameterError
 from .probe import axis, probes_to_xy
@@ -539,17 +539,22 @@ class RollingWindow:
 
 @njit(cache=True)
 def _check_rows(points):
-    """``(all finite, largest step, smallest step)`` of a block's ``(n, 4)`` rows (t, x, y, p).
+    """``(all finite, largest step, smallest step, digest)`` of a block's C-ordered ``(n, 4)``
+    rows (t, x, y, p).
 
     The steps are those between consecutive sample times (``np.diff(t)``'s max and min; NaN for
-    fewer than two samples), the finiteness ``np.isfinite(points).all()``.
+    fewer than two samples), the finiteness ``np.isfinite(points).all()``, the digest
+    :func:`~rotor_sim.continuity.sample_digest` of the x column.
     """
     n = points.shape[0]
     finite = True
+    bits = points.view(np.uint64)
+    h = np.uint64(n)
     for i in range(n):
         for k in range(4):
             if not np.isfinite(points[i, k]):
                 finite = False
+        h = digest_step(h, bits[i, 1])
     dmax = dmin = np.nan
     if n >= 2:
         dmax = dmin = points[1, 0] - points[0, 0]
@@ -559,7 +564,7 @@ def _check_rows(points):
                 dmax = d
             elif d < dmin:
                 dmin = d
-    return finite, dmax, dmin
+    return finite, dmax, dmin, h
 
 
 @njit(cache=True)
@@ -706,9 +711,10 @@ class PlaneAnalyzer:
             )
             return
         steps = None  # (largest, smallest) step between sample times
+        digest = None  # of the x samples, for the continuity check
         if block.points is not None and block.points.flags.c_contiguous:
-            # one pass over the (n, 4) rows: finite, and the extreme time steps
-            finite, dmax, dmin = _check_rows(block.points)
+            # one pass over the (n, 4) rows: finite, the extreme time steps, the digest
+            finite, dmax, dmin, digest = _check_rows(block.points)
             steps = (dmax, dmin)
         elif block.points is not None:
             finite = bool(np.isfinite(block.points).all())
@@ -777,8 +783,17 @@ class PlaneAnalyzer:
             )
             return
         period_ns = 1e9 / self.sample_rate
-        t_ns = block.stamp_ns + np.round(block.t * 1e9)
-        c = self._continuity.check(t_ns, period_ns, block.x.tobytes())
+        # the absolute sample times (ns) are stamp + np.round(t * 1e9); those of the first and
+        # the last sample, by the same operations on floats (the same values)
+        stamp, bt = block.stamp_ns, block.t
+        c = self._continuity.check_span(
+            float(stamp) + float(round(float(bt[0]) * 1e9)),
+            float(stamp) + float(round(float(bt[-1]) * 1e9)),
+            n,
+            period_ns,
+            sample_digest(block.x) if digest is None else digest,
+            lambda: stamp + np.round(bt * 1e9),
+        )
         keep = c.keep
         if c.verdict is Verdict.DUPLICATE:
             yield StreamEvent(

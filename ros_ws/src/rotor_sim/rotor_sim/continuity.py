@@ -33,10 +33,34 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 #: How many recent blocks a duplicate may repeat (retransmissions and doubled publishers repeat the
 #: last few); a block that goes back further is a restart of the source.
 HISTORY = 8
+
+
+@njit(cache=True, inline="always")
+def digest_step(h, bits):
+    """One step of :func:`sample_digest`: ``h`` (uint64) with the next sample's bits mixed in."""
+    h = h * np.uint64(0x9E3779B97F4A7C15) + bits
+    return h ^ (h >> np.uint64(29))
+
+
+@njit(cache=True)
+def sample_digest(a):
+    """A 64-bit digest of the float64 samples ``a`` (1-D, any strides), bit pattern by pattern.
+
+    Equal samples give equal digests; for :meth:`StreamContinuity.check_span`, where a
+    duplicate block (the same samples) must be told from a restart (others).
+    """
+    buf = np.empty(a.size)
+    for i in range(a.size):
+        buf[i] = a[i]
+    h = np.uint64(a.size)
+    for b in buf.view(np.uint64):
+        h = digest_step(h, b)
+    return h
 
 
 class Verdict(enum.Enum):
@@ -57,14 +81,15 @@ class Continuation:
     Attributes
     ----------
     verdict : Verdict
-    keep : numpy.ndarray of bool
-        The samples of the block that are new.
+    keep : numpy.ndarray of bool, or None
+        The samples of the block that are new (None from :meth:`StreamContinuity.check_span`:
+        all of them).
     missing : float
         For a gap: the time missing between the expected and the first new sample, s.
     """
 
     verdict: Verdict
-    keep: np.ndarray
+    keep: np.ndarray | None
     missing: float = 0.0
 
 
@@ -92,29 +117,46 @@ class StreamContinuity:
         data : bytes
             The block's samples (any stable encoding); tells a duplicate from a restart.
         """
-        all_new = np.ones(t_ns.shape, dtype=bool)
         if t_ns.size == 0:
             return Continuation(
-                Verdict.FIRST if self.last_ns is None else Verdict.CONTIGUOUS, all_new
+                Verdict.FIRST if self.last_ns is None else Verdict.CONTIGUOUS,
+                np.ones(t_ns.shape, dtype=bool),
             )
-        key = (round(float(t_ns[0]) / period_ns), t_ns.size, hash(data))
-        verdict, keep, missing = Verdict.CONTIGUOUS, all_new, 0.0
+        c = self.check_span(
+            float(t_ns[0]), float(t_ns[-1]), t_ns.size, period_ns, hash(data), lambda: t_ns
+        )
+        if c.keep is None:
+            c = Continuation(c.verdict, np.ones(t_ns.shape, dtype=bool), c.missing)
+        return c
+
+    def check_span(
+        self, first_ns: float, last_ns: float, n: int, period_ns: float, digest, times
+    ) -> Continuation:
+        """:meth:`check` of a block of ``n >= 1`` samples from its first and last sample times.
+
+        ``digest`` stands for the samples (equal for equal samples, e.g. a hash of them); a
+        stream is checked with one kind of digest.  ``times()`` gives the block's sample times
+        (ns, as :meth:`check` takes them) when they are needed (an overlap).  ``keep`` is None
+        when every sample is new.
+        """
+        key = (round(first_ns / period_ns), n, digest)
+        verdict, keep, missing = Verdict.CONTIGUOUS, None, 0.0
         if self.last_ns is None:
             verdict = Verdict.FIRST
         else:
             expected = self.last_ns + period_ns
-            early = expected - float(t_ns[0])
+            early = expected - first_ns
             if early < -0.5 * period_ns:
-                verdict, missing = Verdict.GAP, (float(t_ns[0]) - expected) * 1e-9
+                verdict, missing = Verdict.GAP, (first_ns - expected) * 1e-9
             elif early > 0.5 * period_ns:
-                keep = t_ns > self.last_ns + 0.5 * period_ns
+                keep = times() > self.last_ns + 0.5 * period_ns
                 if keep.any():
                     verdict = Verdict.OVERLAP
                 elif key in self._recent:
                     return Continuation(Verdict.DUPLICATE, keep)
                 else:
-                    verdict, keep = Verdict.RESTART, all_new
+                    verdict, keep = Verdict.RESTART, None
                     self._recent.clear()
         self._recent.append(key)
-        self.last_ns = float(t_ns[-1])
+        self.last_ns = last_ns
         return Continuation(verdict, keep, missing)

@@ -17,6 +17,7 @@ from typing import Any, Callable
 
 import numpy as np
 from mcap.records import Schema
+from numba import njit
 from mcap_ros2.decoder import DecoderFactory
 
 from . import msgdefs
@@ -50,8 +51,9 @@ class MessageDecoder:
     def __init__(self) -> None:
         self._factory = DecoderFactory()
         self._decoders: dict[tuple[str, str], Callable[[bytes], Any]] = {}
-        # the last block header read directly: (its bytes after the stamp, what they say)
-        self._header: tuple[bytes, tuple] | None = None
+        # the block headers read directly, newest last: (their bytes after the stamp, what they
+        # say); one per stream (frame id, size) the decoder sees, a few at most
+        self._headers: list[tuple[bytes, tuple]] = []
 
     def decode(self, type_name: str, data: bytes, schema: str = "") -> Any:
         """The message as an object with the type's fields (attribute access)."""
@@ -74,44 +76,38 @@ class MessageDecoder:
                 f"{type_name} does not decode ({type(exc).__name__}: {exc})"
             ) from None
 
-    def probe_block(self, data: bytes, schema: str = "") -> ProbeBlock:
-        """A serialized ``sensor_msgs/PointCloud2`` block as arrays (raises BlockFormatError)."""
+    def probe_block(self, data: bytes, schema: str = "", copy: bool = True) -> ProbeBlock:
+        """A serialized ``sensor_msgs/PointCloud2`` block as arrays (raises BlockFormatError).
+
+        ``copy=False``: the arrays of a block in the simulator's layout are read-only views of
+        ``data`` (which they keep alive), not copies.
+        """
         if not schema or schema == msgdefs.definition(POINT_CLOUD2):
             cloud = self._cached_header(data)
             if cloud is None:
                 cloud = _read_point_cloud(data)
             if cloud is not None:
-                return _block(*cloud)
+                return _block(*cloud, copy=copy)
         return self.decode_probe_block(data, schema)
 
     def _cached_header(self, data: bytes) -> tuple | None:
-        """:func:`_read_point_cloud` of a block whose header repeats the previous one's.
+        """:func:`_read_point_cloud` of a block whose header repeats an earlier one's.
 
         A stream's blocks differ in their stamp and points only: when the bytes from the frame id
-        to the points are those of the last header read (and the message is as long as it must
-        be), they say what they said then.  Otherwise the header is read and remembered.
+        to the points are those of a header read before (and the message is as long as it must
+        be), they say what they said then.  Otherwise the header is read and remembered (the
+        last :data:`_HEADERS` of them: one per stream).
         """
-        h = self._header
-        if h is not None:
-            key, (fields, is_bigendian, frame_id, point_step, width, height, off, size) = h
-            if len(data) > off + size and data[12:off] == key and data[:4] == _CDR_LE:
-                sec, nanosec = _STAMP(data, 4)
-                view = memoryview(data)[off : off + size]
-                return (
-                    stamp_to_ns(sec, nanosec),
-                    frame_id,
-                    fields,
-                    is_bigendian,
-                    point_step,
-                    width,
-                    height,
-                    view,
-                )
+        if data[:4] == _CDR_LE:
+            for key, info in self._headers:
+                off, size = info[-2:]
+                if len(data) > off + size and data[12:off] == key:
+                    return _cloud(data, info[:-2], memoryview(data)[off : off + size])
         cloud, off = _read_point_cloud_at(data)
         if cloud is not None and data[:4] == _CDR_LE:
             _, frame_id, fields, is_bigendian, point_step, width, height, view = cloud
-            info = (fields, is_bigendian, frame_id, point_step, width, height, off, len(view))
-            self._header = (bytes(data[12:off]), info)
+            info = (frame_id, fields, is_bigendian, point_step, width, height, off, len(view))
+            self._headers = self._headers[1 - _HEADERS :] + [(bytes(data[12:off]), info)]
         return cloud
 
     def decode_probe_block(self, data: bytes, schema: str = "") -> ProbeBlock:
@@ -165,8 +161,11 @@ class MessageDecoder:
         ]
 
 
-def _block(stamp_ns, frame_id, fields, is_bigendian, point_step, width, height, data):
-    """The :class:`ProbeBlock` of a decoded PointCloud2 (raises BlockFormatError)."""
+def _block(stamp_ns, frame_id, fields, is_bigendian, point_step, width, height, data, copy=True):
+    """The :class:`ProbeBlock` of a decoded PointCloud2 (raises BlockFormatError).
+
+    ``copy=False``: a block in the simulator's layout keeps read-only views of ``data``.
+    """
     n = width * height
     if (
         fields == _CANONICAL_FIELDS
@@ -176,8 +175,10 @@ def _block(stamp_ns, frame_id, fields, is_bigendian, point_step, width, height, 
         and len(data) >= n * POINT_STEP
     ):
         # the simulator's layout, which unpack() accepts as it is: the rows are the points
-        rows = np.frombuffer(data, dtype="<f8", count=4 * n).reshape(n, 4).copy()
-        if np.isfinite(rows).all():  # from_points promises finite rows
+        rows = np.frombuffer(data, dtype="<f8", count=4 * n).reshape(n, 4)
+        if copy:
+            rows = rows.copy()
+        if _all_finite(rows):  # from_points promises finite rows
             return ProbeBlock.from_points(stamp_ns, rows, frame_id)
         return ProbeBlock(stamp_ns, *(rows[:, i].copy() for i in range(4)), frame_id)
     pts = unpack(data, fields, point_step, width, height, is_bigendian)
@@ -189,6 +190,15 @@ def _block(stamp_ns, frame_id, fields, is_bigendian, point_step, width, height, 
         pts["phase"].copy(),
         frame_id,
     )
+
+
+@njit(cache=True)
+def _all_finite(rows):
+    """``np.isfinite(rows).all()`` in one pass."""
+    for v in rows.flat:
+        if not np.isfinite(v):
+            return False
+    return True
 
 
 def _read_point_cloud(data: bytes) -> tuple | None:
@@ -208,7 +218,6 @@ def _read_point_cloud_at(data: bytes) -> tuple[tuple | None, int]:
         return None, 0
     view = memoryview(data)
     try:
-        sec, nanosec = _STAMP(data, 4)
         frame_id, off = _read_string(view, 12, end)
         off += -off % 4
         height, width = _PAIR(data, off)
@@ -235,16 +244,8 @@ def _read_point_cloud_at(data: bytes) -> tuple[tuple | None, int]:
             return None, 0
     except (struct.error, IndexError, UnicodeDecodeError):
         return None, 0
-    return (
-        stamp_to_ns(sec, nanosec),
-        frame_id,
-        fields,
-        is_bigendian,
-        point_step,
-        width,
-        height,
-        view[off : off + size],
-    ), off
+    header = (frame_id, fields, is_bigendian, point_step, width, height)
+    return _cloud(data, header, view[off : off + size]), off
 
 
 def block_samples(data: bytes) -> int:
@@ -264,6 +265,15 @@ def block_samples(data: bytes) -> int:
 
 
 _CDR_LE = b"\x00\x01\x00\x00"
+#: Block headers a :class:`MessageDecoder` remembers (one per stream it decodes).
+_HEADERS = 8
+
+
+def _cloud(data: bytes, header: tuple, points: memoryview) -> tuple:
+    """:func:`_read_point_cloud`'s tuple: the stamp of ``data``, then ``header`` (frame id ...
+    height) and the ``points``."""
+    sec, nanosec = _STAMP(data, 4)
+    return (stamp_to_ns(sec, nanosec), *header, points)
 
 
 def _read_string(view: memoryview, off: int, end: int) -> tuple[str, int]:
