@@ -80,36 +80,47 @@ def diagnostic_array(stamp_ns: int, statuses: Iterable[Status], frame_id: str = 
         ``header.frame_id``.
 
     Every primitive is aligned to its size from the end of the 4-byte encapsulation header;
-    strings and sequence lengths are uint32 (4-aligned), the level an octet.  Keys, names and
-    the other strings that repeat from message to message are encoded once (cached).
+    strings and sequence lengths are uint32 (4-aligned), the level an octet.  A status's bytes
+    depend on it and on its offset modulo 4 only: those of a status that repeats (most do, from
+    message to message) are made once (cached).
     """
     sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
     statuses = list(statuses)
     frame = _cdr_string(frame_id)
     off = 8 + len(frame)  # bytes since the end of the encapsulation header
     pad = _PAD[off & 3]
-    parts = [CDR_LE, struct.pack("<iI", sec, nsec), frame, pad]
-    parts.append(struct.pack("<I", len(statuses)))
+    parts = [CDR_LE, struct.pack("<iI", sec, nsec), frame, pad, struct.pack("<I", len(statuses))]
     off += len(pad) + 4
     for level, name, message, hardware_id, values in statuses:
-        parts.append(bytes((level,)))
-        off += 1
-        for text in (name, message, hardware_id):
-            enc = _cdr_string(text)
-            pad = _PAD[off & 3]
-            parts += (pad, enc)
-            off += len(pad) + len(enc)
+        enc = _status(off & 3, level, name, message, hardware_id, tuple(values))
+        parts.append(enc)
+        off += len(enc)
+    return b"".join(parts)
+
+
+@functools.lru_cache(maxsize=4096)
+def _status(
+    at: int, level: int, name: str, message: str, hardware_id: str, values: tuple
+) -> bytes:
+    """The bytes of one ``DiagnosticStatus`` that starts ``at`` (mod 4) after the header."""
+    parts = [bytes((level,))]
+    off = at + 1
+    for text in (name, message, hardware_id):
+        enc = _cdr_string(text)
         pad = _PAD[off & 3]
-        parts += (pad, struct.pack("<I", len(values)))
-        off += len(pad) + 4
-        for key, value in values:
-            enc = _cdr_string(key)
-            pad = _PAD[off & 3]
-            raw = value.encode() + b"\0"
-            off += len(pad) + len(enc)
-            pad2 = _PAD[off & 3]
-            parts += (pad, enc, pad2, struct.pack("<I", len(raw)), raw)
-            off += len(pad2) + 4 + len(raw)
+        parts += (pad, enc)
+        off += len(pad) + len(enc)
+    pad = _PAD[off & 3]
+    parts += (pad, struct.pack("<I", len(values)))
+    off += len(pad) + 4
+    for key, value in values:
+        enc = _cdr_string(key)
+        pad = _PAD[off & 3]
+        raw = value.encode() + b"\0"
+        off += len(pad) + len(enc)
+        pad2 = _PAD[off & 3]
+        parts += (pad, enc, pad2, struct.pack("<I", len(raw)), raw)
+        off += len(pad2) + 4 + len(raw)
     return b"".join(parts)
 
 

@@ -83,6 +83,7 @@ class AnalyzerNode(RotorSimNode):
         # fixed for the node's life; asked of rclpy once, not for every status
         self._hw = self.get_fully_qualified_name()
         self._prefix = f"{self.get_name()}: "
+        self._status_names: dict[str, _StatusNames] = {}
         self.params = rc.ParameterSet(self)
         self.params.declare(
             [
@@ -197,7 +198,7 @@ class AnalyzerNode(RotorSimNode):
     def _analyse(self, st: "_PlaneState", data: bytes, arrived: float) -> None:
         plane = st.analyzer.name
         try:
-            block = self.decoder.probe_block(data)
+            block = self.decoder.probe_block(data, copy=False)
         except BlockFormatError as exc:
             self._event(
                 plane,
@@ -284,12 +285,15 @@ class AnalyzerNode(RotorSimNode):
         Each is ``(level, name, message, hardware_id, values)`` for
         :func:`rotor_sim.msgencode.diagnostic_array`.
         """
-        hw, prefix = self._hw, f"{self._prefix}{plane} "
+        hw = self._hw
+        names = self._status_names.get(plane)
+        if names is None:  # "<node>: <plane> <detector>", made once per plane and detector
+            names = self._status_names[plane] = _StatusNames(f"{self._prefix}{plane} ")
         out = [
-            (s.level, prefix + s.name, s.state, hw, [("detail", s.message)]) for s in det.statuses
+            (s.level, names[s.name], s.state, hw, (("detail", s.message),)) for s in det.statuses
         ]
         out.append(
-            (1 if det.claims else 0, prefix + "claims", ",".join(det.claims) or "none", hw, [])
+            (1 if det.claims else 0, names["claims"], ",".join(det.claims) or "none", hw, ())
         )
         return out
 
@@ -352,6 +356,18 @@ class AnalyzerNode(RotorSimNode):
         if st.report is not None and st.report.detection is not None and not st.stale:
             statuses += self._detector_statuses(plane, st.report.detection)
         self.pub_diag(msgencode.diagnostic_array(self.get_clock().now().nanoseconds, statuses))
+
+
+class _StatusNames(dict):
+    """``prefix + name`` of each detector name asked for (made once)."""
+
+    def __init__(self, prefix: str) -> None:
+        super().__init__()
+        self.prefix = prefix
+
+    def __missing__(self, name: str) -> str:
+        self[name] = full = self.prefix + name
+        return full
 
 
 @dataclasses.dataclass
