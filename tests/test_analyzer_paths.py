@@ -99,3 +99,87 @@ def test_cached_statuses_decode_at_every_alignment(frame_id):
             (s["level"], s["name"], s["message"], s["hardware_id"], tuple(s["values"].items()))
             for s in got
         ] == [(lv, n, m, h, tuple(v)) for lv, n, m, h, v in sts]
+
+
+def test_order_vectors_are_numpys_complex_arithmetic():
+    """(dot - m swc) / sw and 2 v as numpy computes them, signed zeros and tiny values too."""
+    from rotor_sim.analysis import _order_vector, _twice
+
+    rng = np.random.default_rng(3)
+    special = [0.0, -0.0, 5e-324, -1e-300, 1.5, -2.25]
+    for i in range(20000):
+        if i < 3000:
+            parts = [special[k] for k in rng.integers(len(special), size=4)]
+        else:
+            parts = list(rng.standard_normal(4) * 10.0 ** rng.integers(-12, 3, 4))
+        dot, m_swc = np.complex128(complex(*parts[:2])), complex(*parts[2:])
+        sw = 5000.0 if i % 3 == 0 else float(rng.uniform(1.0, 1e4))
+        v = (dot - m_swc) / sw
+        for want, got in ((v, _order_vector(dot, m_swc, sw)), (2.0 * v, _twice(complex(v)))):
+            assert (
+                np.array([want]).view(np.uint64).tolist()
+                == np.array([got]).view(np.uint64).tolist()
+            )
+
+
+def test_lags_are_numpys_degrees_and_remainder():
+    from rotor_sim.analysis import _lags_deg
+
+    rng = np.random.default_rng(4)
+    vs = [complex(a, b) for a, b in rng.standard_normal((500, 2)) * 1e-5]
+    vs += [0j, complex(-0.0, 0.0), complex(-1.0, -0.0), complex(-1.0, 0.0), 1j, -1j]
+    want = (np.degrees(-np.angle(np.array(vs))) % 360.0).tolist()
+    assert (
+        np.array(_lags_deg(*vs)).view(np.uint64).tolist()
+        == np.array(want).view(np.uint64).tolist()
+    )
+
+
+def test_harmonic_lines_are_those_of_the_spectrum_arrays():
+    """The compiled lines equal the plain reading of the spectrum (slices, Python's max)."""
+    import math
+
+    from rotor_sim.detectors import _HARMONICS, harmonic_lines
+    from rotor_sim.spectrum import full_spectrum
+
+    def plain(spec, speed):
+        df, n = spec.df, len(spec.frequency)
+        lo = max(1, int(math.ceil(0.05 * speed / df)))
+        hi = min(n - 1, int(math.floor(5 * speed / df)))
+        reverse = float(spec.backward[lo : hi + 1].max()) if hi >= lo else 0.0
+        total = 0.0
+        f, b = spec.forward, spec.backward
+        for k in (int(round(o * speed / df)) for o in _HARMONICS):
+            if 1 <= k < n - 1:
+                total += float(max(f[k - 1], f[k], f[k + 1], b[k - 1], b[k], b[k + 1]))
+        return reverse, total
+
+    rng = np.random.default_rng(5)
+    for n in (16, 1000, 10000):
+        spec = full_spectrum(*rng.standard_normal((2, n)), FS)
+        for speed in [1e-3, 10.0, 4999.0, 1e5, *rng.uniform(0.1, 6000.0, 100)]:
+            assert harmonic_lines(spec, speed) == plain(spec, speed)
+
+
+def test_moments_vectors_are_the_keyphasor_projections():
+    from rotor_sim.analysis import _moments
+    from rotor_sim.spectrum import KeyphasorProjection
+
+    rng = np.random.default_rng(6)
+    n = 3000
+    x, y, h, v = rng.standard_normal((4, n)) * 1e-5
+    carrier = np.exp(-1j * np.cumsum(rng.uniform(0.0, 0.2, n)))
+    z = h + 1j * v
+    mom = _moments(x + 0j, y + 0j, z, carrier, None)
+    kp = KeyphasorProjection(carrier)
+    zmean = complex(mom.mean_h, mom.mean_v)
+    want = (
+        kp.vector(x + 0j, 1, mean=mom.mean_x),
+        kp.vector(y + 0j, 1, mean=mom.mean_y),
+        kp.vector(x + 0j, 2, mean=mom.mean_x),
+        kp.vector(y + 0j, 2, mean=mom.mean_y),
+        abs(kp.vector(z, 1, real=False, mean=zmean)),
+        abs(kp.vector(z, -1, real=False, mean=zmean)),
+    )
+    got = (mom.v1x, mom.v1y, mom.v2x, mom.v2y, mom.forward_1x, mom.backward_1x)
+    assert repr(got) == repr(want) and got == want

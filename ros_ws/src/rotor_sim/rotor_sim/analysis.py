@@ -25,7 +25,7 @@ from .continuity import StreamContinuity, Verdict, digest_step, sample_digest
 from .detectors import Detection, DetectorBank, DetectorConfig
 from .errors import ParameterError
 from .probe import axis, probes_to_xy
-from .spectrum import FullSpectrum, KeyphasorProjection, full_spectrum, interpolate_peak
+from .spectrum import FullSpectrum, _hann, full_spectrum, interpolate_peak
 
 log = logging.getLogger(__name__)
 
@@ -198,9 +198,17 @@ class StreamEvent:
     time: float
 
 
+#: ``np.degrees``' factor: it computes ``x * (180 / pi)``.
+_DEG = 180.0 / math.pi
+
+
 def _lags_deg(*vs: complex) -> list[float]:
-    """The phase lag of each vector, deg in [0, 360): ``-angle(v)`` (one numpy call each)."""
-    return (np.degrees(-np.angle(np.array(vs))) % 360.0).tolist()
+    """The phase lag of each vector, deg in [0, 360): ``-angle(v)``.
+
+    ``np.degrees(-np.angle(vs)) % 360`` with one numpy call (the angles: numpy's arctan2); the
+    rest by the same operations on floats (``%`` is numpy's floor remainder on floats).
+    """
+    return [((-a) * _DEG) % 360.0 for a in np.angle(np.array(vs)).tolist()]
 
 
 def running_speed(t: np.ndarray, phase: np.ndarray) -> float:
@@ -332,28 +340,51 @@ def _moments(
     r2 : ndarray or None
         ``h^2 + v^2``, m^2; None when not needed (no clearance).
     """
-    kp = KeyphasorProjection(carrier)
+    _, sw, wz = _hann(len(carrier))
     xr, yr = x.real, y.real
     mean_x, mean_y = _mean(xr), _mean(yr)
     mh, mv = _mean(z.real), _mean(z.imag)
     zmean = complex(mh, mv)
     xhi, xlo, yhi, ylo, r2_max = _extrema(xr, yr, xr if r2 is None else r2, r2 is not None)
+    # KeyphasorProjection(carrier).vector(s, order, mean=...) of each signal, by its operations:
+    # the weighted carriers w c and w c^2, their sums, then one dot product per vector
+    wc1 = carrier * wz
+    wc2 = wc1 * carrier
+    s1, s2 = complex(wc1.sum()), complex(wc2.sum())
     return _Moments(
         mean_x=mean_x,
         mean_y=mean_y,
         mean_h=mh,
         mean_v=mv,
-        v1x=kp.vector(x, 1, mean=mean_x),
-        v1y=kp.vector(y, 1, mean=mean_y),
-        v2x=kp.vector(x, 2, mean=mean_x),
-        v2y=kp.vector(y, 2, mean=mean_y),
+        v1x=_twice(_order_vector(np.dot(x, wc1), mean_x * s1, sw)),
+        v1y=_twice(_order_vector(np.dot(y, wc1), mean_y * s1, sw)),
+        v2x=_twice(_order_vector(np.dot(x, wc2), mean_x * s2, sw)),
+        v2y=_twice(_order_vector(np.dot(y, wc2), mean_y * s2, sw)),
         # forward/backward 1X from the horizontal/vertical orbit
-        forward_1x=abs(kp.vector(z, 1, real=False, mean=zmean)),
-        backward_1x=abs(kp.vector(z, -1, real=False, mean=zmean)),
+        forward_1x=abs(_order_vector(np.dot(z, wc1), zmean * s1, sw)),
+        backward_1x=abs(_order_vector(np.vdot(wc1, z), zmean * s1.conjugate(), sw)),
         pk_pk_x=float(xhi - xlo),  # np.ptp
         pk_pk_y=float(yhi - ylo),
         r2_max=float(r2_max),
     )
+
+
+def _order_vector(dot: complex, m_swc: complex, sw: float) -> complex:
+    """``complex((dot - m_swc) / sw)`` as numpy computes it for a complex ``dot`` and a float
+    ``sw > 0`` (:meth:`KeyphasorProjection.vector`): the difference, then numpy's complex
+    division by ``sw + 0j`` (Smith's: ``rat = 0 / sw``, times ``1 / (sw + 0 rat)``).
+    """
+    d = complex(dot) - m_swc
+    r, i = d.real, d.imag
+    rat = 0.0 / sw
+    scl = 1.0 / (sw + 0.0 * rat)
+    return complex((r + i * rat) * scl, (i - r * rat) * scl)
+
+
+def _twice(v: complex) -> complex:
+    """``2.0 * v`` as numpy multiplies a complex by ``2.0 + 0j``."""
+    r, i = v.real, v.imag
+    return complex(r * 2.0 - i * 0.0, r * 0.0 + i * 2.0)
 
 
 def _features(
@@ -530,11 +561,19 @@ class RollingWindow:
 
     def view(self, name: str) -> np.ndarray:
         """The newest ``size`` samples of a column, oldest first (a read-only view)."""
+        return self.views((name,))[0]
+
+    def views(self, names) -> list[np.ndarray]:
+        """:meth:`view` of each of ``names``."""
         start = (self._w - self.size) % self.cap
-        buf, row = self._row[name]
-        v = buf[row, start : start + self.size]
-        v.flags.writeable = False
-        return v
+        stop = start + self.size
+        out = []
+        for name in names:
+            buf, row = self._row[name]
+            v = buf[row, start:stop]
+            v.flags.writeable = False
+            out.append(v)
+        return out
 
 
 @njit(cache=True)
@@ -876,11 +915,9 @@ class PlaneAnalyzer:
             return
         self._flush()
         new_samples, self._since = self._since, 0
-        w = self._ring.view
-        t = w("t")
-        speed = self.cfg.speed if self.cfg.speed is not None else _unwrapped_speed(t, w("u"))
-        z, x, y = w("z"), w("x"), w("y")
-        mom = _moments(x, y, z, w("c"), w("r2") if self.cfg.clearance else None)
+        t, u, r2, c, z, x, y = self._ring.views(_RING_COLUMNS)
+        speed = self.cfg.speed if self.cfg.speed is not None else _unwrapped_speed(t, u)
+        mom = _moments(x, y, z, c, r2 if self.cfg.clearance else None)
         spec = full_spectrum(z.real, z.imag, self.sample_rate, mean=(mom.mean_h, mom.mean_v), z=z)
         feats = _features(float(t[-1]), speed, mom, spec, self.cfg)
         x, y = x.real, y.real

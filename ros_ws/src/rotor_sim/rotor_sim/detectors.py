@@ -179,12 +179,33 @@ def harmonic_lines(spec, speed: float) -> tuple[float, float]:
     n = len(spec.frequency)
     lo = max(1, int(math.ceil(0.05 * speed / df)))
     hi = min(n - 1, int(math.floor(5 * speed / df)))
-    reverse = float(spec.backward[lo : hi + 1].max()) if hi >= lo else 0.0
-    lines = [k for k in (int(round(o * speed / df)) for o in _HARMONICS) if 1 <= k < n - 1]
+    # the lines' bins (-1: none), in the order of _HARMONICS
+    k0, k1, k2, k3 = (
+        k if 1 <= k < n - 1 else -1 for k in (int(round(o * speed / df)) for o in _HARMONICS)
+    )
+    return _lines(spec.forward, spec.backward, lo, hi, k0, k1, k2, k3)
+
+
+@njit(cache=True)
+def _lines(fwd, bwd, lo, hi, k0, k1, k2, k3):
+    """:func:`harmonic_lines` from its bins: ``max(bwd[lo : hi + 1])`` (0 if empty), and the sum
+    over the lines ``k >= 0``, in order, of ``max(fwd[k-1], fwd[k], fwd[k+1], bwd[k-1], bwd[k],
+    bwd[k+1])`` (the first largest, as Python's ``max`` takes it; exact either way).
+    """
+    reverse = 0.0
+    if hi >= lo:
+        reverse = bwd[lo]
+        for i in range(lo + 1, hi + 1):
+            if bwd[i] > reverse:
+                reverse = bwd[i]
     total = 0.0
-    fwd, bwd = spec.forward, spec.backward
-    for k in lines:  # the larger of forward and backward in the three bins around the line
-        total += float(max(fwd[k - 1], fwd[k], fwd[k + 1], bwd[k - 1], bwd[k], bwd[k + 1]))
+    for k in (k0, k1, k2, k3):
+        if k >= 0:  # the larger of forward and backward in the three bins around the line
+            m = fwd[k - 1]
+            for v in (fwd[k], fwd[k + 1], bwd[k - 1], bwd[k], bwd[k + 1]):
+                if v > m:
+                    m = v
+            total += m
     return reverse, total
 
 
