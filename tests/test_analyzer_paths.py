@@ -183,3 +183,26 @@ def test_moments_vectors_are_the_keyphasor_projections():
     )
     got = (mom.v1x, mom.v1y, mom.v2x, mom.v2y, mom.forward_1x, mom.backward_1x)
     assert repr(got) == repr(want) and got == want
+
+
+@pytest.mark.parametrize("sizes", [[3, 4, 5, 2, 7], [9], [12, 1, 10, 11]])
+def test_samples_written_in_place_read_as_appended(sizes):
+    """RollingWindow.advance after writes at write_at + k (mod cap, and + cap): append_rows' views."""
+    from rotor_sim.analysis import RollingWindow, _put_mirrored
+
+    cap, k = 8, 0
+    a, b = (
+        RollingWindow(cap, {"t": float, "z": complex}),
+        RollingWindow(cap, {"t": float, "z": complex}),
+    )
+    for m in sizes:
+        t = np.arange(k, k + m, dtype=float)
+        a.append_rows([t[None, :], (t + 1j * t)[None, :]])
+        (bt,), (bz,) = b.buffers
+        _put_mirrored(bt, t, b.write_at, cap)
+        _put_mirrored(bz, t + 1j * t, b.write_at, cap)
+        b.advance(m)
+        k += m
+        assert a.size == b.size
+        for name in ("t", "z"):
+            assert np.array_equal(a.view(name), b.view(name))

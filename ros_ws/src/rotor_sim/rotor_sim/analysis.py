@@ -559,6 +559,23 @@ class RollingWindow:
         self._w = 0 if m >= cap else (w + m) % cap
         self.size = min(cap, self.size + m)
 
+    @property
+    def buffers(self) -> list[np.ndarray]:
+        """The ``(columns, 2 cap)`` buffer of each group, for writing samples in place: sample
+        ``k`` of those :meth:`advance` counts next goes to ``(write_at + k) % cap`` and ``+ cap``.
+        """
+        return self._bufs
+
+    @property
+    def write_at(self) -> int:
+        """Where the next sample goes (:attr:`buffers`)."""
+        return self._w
+
+    def advance(self, m: int) -> None:
+        """Count ``m`` samples written in place into every buffer (:attr:`buffers`)."""
+        self._w = (self._w + m) % self.cap
+        self.size = min(self.cap, self.size + m)
+
     def view(self, name: str) -> np.ndarray:
         """The newest ``size`` samples of a column, oldest first (a read-only view)."""
         return self.views((name,))[0]
@@ -607,23 +624,29 @@ def _check_rows(points):
 
 
 @njit(cache=True)
-def _block_columns(t, t_abs, x, y, p, first, phase, angle, axes, real, cplx, a):
-    """One block's per-sample columns, at ``a`` of ``real`` (t, u, r2) and ``cplx`` (p, z, x, y).
+def _block_columns(t, t_abs, x, y, p, first, phase, angle, axes, real, cplx, at, cap, pc, a):
+    """One block's per-sample columns, written into a :class:`RollingWindow`'s buffers.
 
-    Bit for bit what the numpy expressions in the comments compute: the absolute time
-    ``t + t_abs``; the shaft angle ``u``: the phase steps (from ``phase``, the previous sample's,
-    unless ``first``) wrapped to [-pi, pi) as ``np.mod(step + pi, 2 pi) - pi``, summed over the
-    block (``np.cumsum``) and added to ``angle``; the position ``h, v`` (``probes_to_xy``,
-    ``axes = (ax, ay, -bx, by, det)``), ``r2 = h h + v v``, ``z = h + i v``; and the readings
-    and the phase as complex (``x + 0j``).  Returns the block's last ``u``.
+    Sample ``i`` goes to ``j = (at + i) % cap`` and ``j + cap`` of ``real`` (t, u, r2) and of rows
+    1-3 of ``cplx`` (z, x, y), and its phase as ``p + 0j`` to ``pc[a + i]`` (for the carrier,
+    row 0, which numpy computes).  Bit for bit what the numpy expressions in the comments
+    compute: the absolute time ``t + t_abs``; the shaft angle ``u``: the phase steps (from
+    ``phase``, the previous sample's, unless ``first``) wrapped to [-pi, pi) as
+    ``np.mod(step + pi, 2 pi) - pi``, summed over the block (``np.cumsum``) and added to
+    ``angle``; the position ``h, v`` (``probes_to_xy``, ``axes = (ax, ay, -bx, by, det)``),
+    ``r2 = h h + v v``, ``z = h + i v``; and the readings as complex (``x + 0j``).  Returns the
+    block's last ``u``.
     """
     ax, ay, nbx, by, det = axes
     two_pi = 2.0 * math.pi
     run = 0.0
     u = angle
     for i in range(t.size):
-        j = a + i
-        real[0, j] = t[i] + t_abs
+        j = (at + i) % cap
+        k = j + cap
+        ti = t[i] + t_abs
+        real[0, j] = ti
+        real[0, k] = ti
         q = p[i]
         if i > 0:
             prev = p[i - 1]
@@ -642,15 +665,31 @@ def _block_columns(t, t_abs, x, y, p, first, phase, angle, axes, real, cplx, a):
         run = step if i == 0 else run + step
         u = run + angle
         real[1, j] = u
+        real[1, k] = u
         xi, yi = x[i], y[i]
         h = (by * xi - ay * yi) / det
         v = (nbx * xi + ax * yi) / det
-        real[2, j] = h * h + v * v
-        cplx[0, j] = q
-        cplx[1, j] = complex(h, v)
+        r2 = h * h + v * v
+        real[2, j] = r2
+        real[2, k] = r2
+        pc[a + i] = q
+        zi = complex(h, v)
+        cplx[1, j] = zi
+        cplx[1, k] = zi
         cplx[2, j] = xi
+        cplx[2, k] = xi
         cplx[3, j] = yi
+        cplx[3, k] = yi
     return u
+
+
+@njit(cache=True)
+def _put_mirrored(row, values, at, cap):
+    """``values[k]`` to ``row[(at + k) % cap]`` and ``row[(at + k) % cap + cap]``, in order."""
+    for k in range(values.size):
+        j = (at + k) % cap
+        row[j] = values[k]
+        row[j + cap] = values[k]
 
 
 #: Per-sample columns of :class:`PlaneAnalyzer`'s window: sample time (s), unwrapped shaft angle
@@ -891,22 +930,25 @@ class PlaneAnalyzer:
         cap = self.window_samples
         if self._ring is None or self._ring.cap != cap:
             self._ring = RollingWindow(cap, _RING_COLUMNS)
-        real = np.empty((3, m))  # the ring's groups: t, u, r2 ...
-        cplx = np.empty((4, m), dtype=complex)  # ... and c, z, x, y (as x + 0j)
+        ring = self._ring
+        real, cplx = ring.buffers  # the groups: t, u, r2 and c, z, x, y (as x + 0j)
+        at = ring.write_at
+        pc = np.empty(m, dtype=complex)  # the phase as p + 0j, then the carrier
         a = 0
         first = self._last_phase is None
         phase = 0.0 if first else self._last_phase
         angle = self._last_angle
         for t, t_abs, x, y, p in pending:  # block by block, as the blocks came (the same sums)
             angle = _block_columns(
-                t, t_abs, x, y, p, first, phase, angle, self._axes, real, cplx, a
+                t, t_abs, x, y, p, first, phase, angle, self._axes, real, cplx, at + a, cap, pc, a
             )
             a += len(t)
             first, phase = False, float(p[-1])
         self._last_angle, self._last_phase = float(angle), phase
-        c = cplx[0]  # the phase as p + 0j: exp(-i p), as numpy computes it from p
-        np.exp(np.multiply(c, -1j, out=c), out=c)
-        self._ring.append_rows([real, cplx])
+        # exp(-i p), as numpy computes it from p + 0j
+        np.exp(np.multiply(pc, -1j, out=pc), out=pc)
+        _put_mirrored(cplx[0], pc, at, cap)
+        ring.advance(m)
 
     def _maybe_report(self) -> Iterator[WindowReport]:
         n, hop = self.window_samples, self.hop_samples
