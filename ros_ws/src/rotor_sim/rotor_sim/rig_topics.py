@@ -29,7 +29,7 @@ class RigTopic:
 #: Probe blocks: reliable, deep enough for several seconds of blocks so a recorder that stalls
 #: briefly loses nothing (a best-effort subscriber matches too).
 PROBE_QOS = qos_dict(depth=1000)
-#: Low-rate state topics (shaft, truth, diagnostics).
+#: Low-rate state topics (diagnostics, the analyzer's outputs).
 STATE_QOS = qos_dict(depth=100)
 #: /clock as rosbag2 and rclpy's time source use it.
 CLOCK_QOS = qos_dict(depth=10)
@@ -40,7 +40,9 @@ TRUTH_QOS = qos_dict(depth=1000, durability="transient_local")
 TOPICS: dict[str, RigTopic] = {
     "disc": RigTopic("probes/disc", "sensor_msgs/msg/PointCloud2", PROBE_QOS),
     "journal": RigTopic("probes/journal", "sensor_msgs/msg/PointCloud2", PROBE_QOS),
-    "shaft": RigTopic("shaft", "sensor_msgs/msg/JointState", STATE_QOS),
+    # one message per block, so as deep as the probe blocks: at time_scale 0 the node can run
+    # far ahead of a recorder, and a writer that keeps 100 lost shaft messages the probes kept
+    "shaft": RigTopic("shaft", "sensor_msgs/msg/JointState", PROBE_QOS),
     "clock": RigTopic("/clock", "rosgraph_msgs/msg/Clock", CLOCK_QOS),
     "truth": RigTopic("truth", "diagnostic_msgs/msg/DiagnosticArray", TRUTH_QOS),
     "events": RigTopic("truth/events", "diagnostic_msgs/msg/DiagnosticArray", TRUTH_QOS),

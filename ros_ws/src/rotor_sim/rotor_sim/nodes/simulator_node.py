@@ -339,9 +339,10 @@ class SimulatorNode(RotorSimNode):
             self.done.set_result(0)
 
     def _wait_acknowledged(self, timeout: float) -> None:
-        """Wait until reliable subscribers have every block (bounded; a second stop skips it)."""
+        """Wait until reliable subscribers have every message of every rig topic (bounded; a
+        second stop skips it): the event edges and /clock too, not only the blocks."""
         end = time.monotonic() + timeout
-        for pub in (*self.pub_planes.values(), self.pubs["shaft"], self.pubs["truth"]):
+        for pub in self.pubs.values():
             while pub.get_subscription_count() and not pub.wait_for_all_acked(
                 Duration(seconds=0.1)
             ):
