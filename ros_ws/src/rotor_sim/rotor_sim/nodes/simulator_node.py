@@ -59,18 +59,6 @@ FAST_SLICE = 0.02
 FAST_BATCH = 20
 
 
-def raw_sender(pub):
-    """A function that publishes serialized bytes on ``pub``: rclpy's own ``publish_raw``.
-
-    ``Publisher.publish`` type-checks its argument and enters the handle's destruction guard on
-    every call (a tenth of a publish); the node publishes only bytes, from the executor's thread,
-    and destroys its publishers only after spinning.  Where an rclpy lacks the raw handle call,
-    ``publish`` itself.
-    """
-    send = getattr(getattr(pub, "handle", None), "publish_raw", None)
-    return send if callable(send) else pub.publish
-
-
 class SimulatorNode(RotorSimNode):
     """Integrates the rotor model; publishes probe blocks, shaft state, /clock and /diagnostics."""
 
@@ -168,7 +156,7 @@ class SimulatorNode(RotorSimNode):
             if key != "clock" or self.publish_clock
         }
         self.pub_planes = {p: self.pubs[p] for p in PLANES}
-        self._send = {key: raw_sender(pub) for key, pub in self.pubs.items()}
+        self._send = {key: rc.raw_publish(pub) for key, pub in self.pubs.items()}
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", rc.STATE_QOS)
         self.create_service(Trigger, "~/reset", self._on_reset)
         self.add_on_set_parameters_callback(self._validate_change)
