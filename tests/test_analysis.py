@@ -290,19 +290,17 @@ def test_probe_block_parser_equals_the_generic_decoder():
 
     dec = MessageDecoder()
 
-    def generic(data):
-        try:
-            b = dec.decode_probe_block(data)
-        except BlockFormatError as exc:
-            return ("error", str(exc))
-        return ("ok", b.stamp_ns, b.frame_id, b.t.tobytes(), b.x.tobytes(), b.phase.tobytes())
+    def outcome(decode):
+        def read(data):
+            try:
+                b = decode(data)
+            except BlockFormatError as exc:
+                return ("error", str(exc))
+            return ("ok", b.stamp_ns, b.frame_id, b.t.tobytes(), b.x.tobytes(), b.phase.tobytes())
 
-    def direct(data):
-        try:
-            b = dec.probe_block(data)
-        except BlockFormatError as exc:
-            return ("error", str(exc))
-        return ("ok", b.stamp_ns, b.frame_id, b.t.tobytes(), b.x.tobytes(), b.phase.tobytes())
+        return read
+
+    generic, direct = outcome(dec.decode_probe_block), outcome(dec.probe_block)
 
     t, x, y, p = _whirl_signal(0.05, FS)
     good = serialize(ProbeBlock(1_234_567_890, t, x, y, p), "rotor_sim/journal_probes")

@@ -142,11 +142,6 @@ class _CdrLayout:
         self.frame = bytes(body[8 : self.dims_at])
 
 
-#: Bytes of a serialized block besides its frame, middle and data: encapsulation 4, stamp 8,
-#: height and width 8, point_step, row_step and the data's length 12, is_dense 1.
-_FIXED_SIZE = 4 + 8 + 8 + 12 + 1
-
-
 @functools.lru_cache(maxsize=64)
 def _layout(frame_id: str) -> _CdrLayout:
     return _CdrLayout(frame_id)
@@ -170,19 +165,19 @@ def serialize(block: ProbeBlock, frame_id: str, align: int = 1) -> bytes:
         data = pack(block.t, block.x, block.y, block.phase)
     n = len(block)
     sec, nsec = ns_to_stamp(block.stamp_ns)
-    return b"".join(
-        (
-            b"\x00\x01\x00\x00",
-            struct.pack("<iI", sec, nsec),
-            lay.frame,
-            struct.pack("<II", 1, n),
-            lay.middle,
-            struct.pack("<III", POINT_STEP, POINT_STEP * n, len(data)),
-            data,
-            b"\x01"
-            + b"\0" * (-(_FIXED_SIZE + len(lay.frame) + len(lay.middle) + len(data)) % align),
-        )
-    )
+    parts = [
+        b"\x00\x01\x00\x00",
+        struct.pack("<iI", sec, nsec),
+        lay.frame,
+        struct.pack("<II", 1, n),
+        lay.middle,
+        struct.pack("<III", POINT_STEP, POINT_STEP * n, len(data)),
+        data,
+        b"\x01",
+    ]
+    if align > 1:
+        parts.append(b"\0" * (-sum(map(len, parts)) % align))
+    return b"".join(parts)
 
 
 def serialize_clock(ns: int) -> bytes:

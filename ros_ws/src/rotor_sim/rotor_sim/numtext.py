@@ -22,6 +22,8 @@ from fractions import Fraction
 import numpy as np
 from numba import njit
 
+#: The format this module writes (and hands to Python for the doubtful numbers).
+FORMAT = "%+.9e"
 #: Characters of one ``%+.9e`` number with a two-digit exponent: sign, d, '.', 9 digits, 'e',
 #: exponent sign, 2 digits.
 WIDTH = 16
@@ -127,4 +129,4 @@ def format_into(buffer: np.ndarray, offsets: np.ndarray, values: np.ndarray) -> 
     """
     for i in fill(buffer, offsets, values, _POW_HI, _POW_LO):
         o = offsets[i]
-        buffer[o : o + WIDTH] = np.frombuffer(("%+.9e" % values[i]).encode(), np.uint8)
+        buffer[o : o + WIDTH] = np.frombuffer((FORMAT % values[i]).encode(), np.uint8)

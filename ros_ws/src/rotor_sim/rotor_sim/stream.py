@@ -273,7 +273,8 @@ class RigStream:
             edges = self.runner.apply_due(self.sim)
         whole = m - m % n
         # the probe pass and the truth of the whole blocks in one compiled call each (the same
-        # rows and truths as block by block); a plane with sensor faults goes block by block
+        # rows and truths as block by block); with sensor faults the probe pass goes block by
+        # block (a fault may drop or alter a block), the truth still in one call
         points, truths = {}, []
         if whole and not self.sensor_faults.events:
             for plane in PLANES:

@@ -76,7 +76,7 @@ def _event_values(e: Event, end: float | None, offset: float) -> list[tuple[str,
 #: 16 characters, so the message's layout depends only on its strings and is built once per
 #: (regime, scenario, active events); each block then fills in its numbers, by compiled code
 #: that writes what ``%`` would (:mod:`rotor_sim.numtext`).
-NUMBER_FORMAT = "%+.9e"
+NUMBER_FORMAT = numtext.FORMAT
 _NUMBER_WIDTH = numtext.WIDTH
 _SLOT = "\x01" * _NUMBER_WIDTH  # placeholder while a template is laid out
 _TEMPLATES: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
