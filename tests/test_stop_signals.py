@@ -229,3 +229,35 @@ def test_signal_during_start_up_is_a_clean_stop(cpu_load, tmp_path):
         time.sleep(delay)
         os.killpg(run.proc.pid, signal.SIGINT)
         assert_clean(run, run.finish(30))
+
+
+@pytest.mark.parametrize("k", range(2))
+@pytest.mark.parametrize(
+    "exe,args",
+    [
+        ("simulator", ["--ros-args", "-p", "time_scale:=1.0"]),
+        ("analyzer", []),
+        ("recorder", []),
+        ("rig", ["--no-record"]),
+    ],
+)
+def test_signals_while_the_process_exits_change_nothing(cpu_load, tmp_path, exe, args, k):
+    # The rig stops a node with SIGINT that may already be exiting from its own SIGTERM (systemd's
+    # control-group stop): a signal while the interpreter finalises, when CPython has put the
+    # default handlers back, used to kill the finished node (exit -2).  Here SIGINT arrives every
+    # 2 ms from the SIGTERM until the process is gone, so every moment of the exit gets one.
+    if exe == "recorder":
+        args = ["--ros-args", "-p", f"output:={tmp_path / 'rec'}"]
+    run = Run([ros2(), "run", "rotor_sim", exe, *args], tmp_path / f"{exe}{k}.log")
+    time.sleep(4.0 + 0.5 * k)
+    run.proc.send_signal(signal.SIGTERM)
+    end = time.monotonic() + 20.0
+    while run.proc.poll() is None and time.monotonic() < end:
+        try:
+            os.kill(run.proc.pid, signal.SIGINT)
+        except ProcessLookupError:
+            break
+        time.sleep(0.002)
+    assert_clean(run, run.finish(20))
+    if exe == "recorder":
+        assert verify_bag(tmp_path / "rec") == []

@@ -2,7 +2,8 @@
 
 Each one installs the stop-signal handlers (:mod:`.stop`) *before* rclpy and
 the node module are imported, so that a Ctrl-C during start-up is a clean stop
-too, not a ``KeyboardInterrupt`` traceback from inside an import.
+too, not a ``KeyboardInterrupt`` traceback from inside an import; and once
+``main`` has returned, it ignores them (:meth:`.StopRequest.ignore_from_now`).
 """
 
 from __future__ import annotations
@@ -15,7 +16,10 @@ from .stop import StopRequest
 
 def _run(module: str) -> None:
     stop = StopRequest().install()
-    importlib.import_module(f"{__package__}.{module}").main(stop=stop)
+    try:
+        importlib.import_module(f"{__package__}.{module}").main(stop=stop)
+    finally:  # main() ends in sys.exit: the process exits from here
+        stop.ignore_from_now()
 
 
 def simulator() -> None:
@@ -43,4 +47,8 @@ def rig() -> None:
     stop = StopRequest().install()
     from .rig import main
 
-    sys.exit(main(stop=stop))
+    try:
+        code = main(stop=stop)
+    finally:
+        stop.ignore_from_now()
+    sys.exit(code)

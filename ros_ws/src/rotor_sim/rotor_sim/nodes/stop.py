@@ -49,3 +49,17 @@ class StopRequest:
     def hurry(self) -> bool:
         """More than one stop signal has arrived: skip waits, still finish every file."""
         return len(self.signals) > 1
+
+    def ignore_from_now(self) -> None:
+        """The stop path has run and the process is exiting: ignore stop signals from now on.
+
+        CPython's interpreter finalisation puts every handler it installed back
+        to the default action (``_PySignal_Fini``; ``SIG_IGN`` it leaves
+        alone), and the DDS tear-down goes on after that.  A signal in that
+        window kills a process whose work is already done, with exit code
+        -SIGINT: the rig's own stop SIGINT reaching a node that is already
+        exiting from a control-group SIGTERM did exactly that.  Nothing is
+        left to ask to stop, so later signals are ignored; SIGKILL still works.
+        """
+        for sig in STOP_SIGNALS:
+            signal.signal(sig, signal.SIG_IGN)
