@@ -87,3 +87,39 @@ def test_force_is_finite_at_the_bearing_centre():
     for m in (model.UNCAVITATED, model.CAVITATED):
         fx, fy = model.fluid_force(0.0, 0.0, 1e-4, -2e-4, 300.0, m, 10.0, 1e-4, 100.0)
         assert math.isfinite(fx) and math.isfinite(fy)
+
+
+@pytest.mark.parametrize("cavitated", [False, True])
+def test_integrator_journal_velocity_balances_the_polar_film_force(cavitated):
+    # The integrator solves f0 + D v = g for the massless journal's velocity in its own
+    # algebra (model._journal_velocity); here g is the film force of the printed polar
+    # equations at a chosen velocity, so the solve must give that velocity back.  Tolerance:
+    # the 2 x 2 solve loses cond(D) ulps (cond(D) up to ~1e3 here, D from the model's affine
+    # form); 1e-12 * cond(D) of the velocity's size.
+    rng = np.random.default_rng(7)
+    c, R, L, mu, p0 = 3.16e-5, 0.016, 0.016, 0.034, 2e5
+    K = mu * R * L * (L / c) ** 2
+    code = model.CAVITATED if cavitated else model.UNCAVITATED
+    for _ in range(300):
+        eps = rng.uniform(0.0, 0.95)
+        psi = rng.uniform(-math.pi, math.pi)
+        eps_dot = rng.normal(0, 50.0)
+        psi_dot = rng.normal(0, 300.0)
+        omega = rng.uniform(10.0, 700.0)
+        e = eps * c
+        x, y = e * math.sin(psi), -e * math.cos(psi)  # Eq. (9)
+        vx = c * eps_dot * math.sin(psi) + e * psi_dot * math.cos(psi)
+        vy = -c * eps_dot * math.cos(psi) + e * psi_dot * math.sin(psi)
+        fr, ft = polar_forces(eps, eps_dot, psi_dot, omega, K, R, L, p0, cavitated)
+        gx = math.sin(psi) * fr + math.cos(psi) * ft  # Eq. (8)
+        gy = -math.cos(psi) * fr + math.sin(psi) * ft
+        got_x, got_y, eps2 = model._journal_velocity(
+            x, y, gx, gy, omega, code, K, K, c, 2 * R * L * p0
+        )
+        assert eps2 == pytest.approx(eps**2, rel=1e-12)
+        *_, dxx, dxy, dyx, dyy, _ = model.film_coefficients(
+            x, y, omega, code, K, c, 2 * R * L * p0
+        )
+        cond = np.linalg.cond(np.array([[dxx, dxy], [dyx, dyy]]))
+        err = math.hypot(got_x - vx, got_y - vy)
+        assert err <= 1e-12 * cond * math.hypot(vx, vy) + 1e-18, (eps, err, cond)

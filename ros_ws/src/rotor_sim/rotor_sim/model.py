@@ -260,6 +260,75 @@ def film_terms(xj, yj, omega, model, coef, coef_t, c, supply_force):
     return f0x, f0y, dxx, dxy, dxy, dyy, eps2
 
 
+@njit(cache=True, inline="always")
+def _journal_velocity(xj, yj, gx, gy, omega, model, coef, coef_t, c, supply_force):
+    """The journal velocity ``v`` (m/s) of Eqs. (12)-(13): ``f0 + D v = g``.
+
+    ``g`` (N) is the force the shaft (and any preload) puts on the journal; the film's
+    ``f0`` and ``D`` are :func:`film_terms`'.  Returns ``(vx, vy, eps2)``; ``eps2 >= 1``: at
+    the wall, ``v`` meaningless.
+
+    The integrator's form of the solve, written for a short dependency chain (four of these in
+    a row are one RK4 step, and the chain, not the arithmetic, sets the step's time).  Every
+    ``q^-1.5`` factor of the film (rho) is taken out: ``D = rho D'`` and ``f0 = f0n + rho f0a``
+    with ``f0a = A (-y, x)``, so ``v = D'^-1 ((g - f0n) q^1.5 - f0a)`` needs one square root
+    and no division after it, and the 2 x 2 solve's one division waits only for ``D'``.  The
+    values are :func:`film_terms`' solve to rounding (tested to 1e-12), not its operations.
+    """
+    ic = 1.0 / c  # loop-invariant, like ic2: the compiler takes them out of the step loop
+    ic2 = ic * ic
+    e2 = xj * xj + yj * yj
+    eps2 = e2 * ic2
+    q = 1.0 - eps2
+    if q <= 0.0:
+        return 0.0, 0.0, eps2
+    iq = 1.0 / q
+    sq = math.sqrt(q)
+    qs = q * sq  # 1 / rho
+    if e2 > 0.0:
+        ie2 = 1.0 / e2
+        rr_xx = xj * xj * ie2  # r_hat r_hat^T without the square root of e2
+        rr_xy = xj * yj * ie2
+        rr_yy = yj * yj * ie2
+    else:
+        ie2 = 0.0  # direction-average of the projectors; t_hat undefined -> 0
+        rr_xx = 0.5
+        rr_xy = 0.0
+        rr_yy = 0.5
+    tt_xx = 1.0 - rr_xx
+    tt_xy = -rr_xy
+    tt_yy = 1.0 - rr_yy
+    if model == UNCAVITATED:
+        fa = 0.5 * coef_t * omega * ic  # Eq. (5) / rho
+        d_rr = -coef * _PI * ic * (1.0 + 2.0 * eps2) * iq  # Eq. (4) / rho
+        d_tt = -coef_t * ic
+        hx = gx * qs + fa * yj
+        hy = gy * qs - fa * xj
+        dxx = d_rr * rr_xx + d_tt * tt_xx
+        dxy = d_rr * rr_xy + d_tt * tt_xy
+        dyy = d_rr * rr_yy + d_tt * tt_yy
+    else:
+        e = math.sqrt(e2)
+        ie = e * ie2  # 1 / e (0 at the centre)
+        tx = -yj * ie
+        ty = xj * ie
+        b = coef * omega * ic2 * e * (iq * iq)  # Eq. (6), omega part (no rho)
+        fa = 0.25 * coef_t * omega * _PI * ic  # Eq. (7), omega part / rho
+        d_rr = -0.5 * coef * _PI * ic * (1.0 + 2.0 * eps2) * iq
+        d_tt = -0.5 * coef_t * _PI * ic
+        d_x = 2.0 * coef * ic2 * e * (iq * sq)  # 2 K eps / (c q^2) / rho
+        # f0n = -b r + supply_force t_hat
+        hx = (gx + b * xj - supply_force * tx) * qs + fa * yj
+        hy = (gy + b * yj - supply_force * ty) * qs - fa * xj
+        sym_xx = -2.0 * rr_xy
+        sym_xy = rr_xx - rr_yy
+        dxx = d_rr * rr_xx + d_tt * tt_xx + d_x * sym_xx
+        dxy = d_rr * rr_xy + d_tt * tt_xy + d_x * sym_xy
+        dyy = d_rr * rr_yy + d_tt * tt_yy - d_x * sym_xx
+    idet = 1.0 / (dxx * dyy - dxy * dxy)  # D' is symmetric
+    return (hx * dyy - dxy * hy) * idet, (dxx * hy - dxy * hx) * idet, eps2
+
+
 @njit(cache=True)
 def fluid_force(xj, yj, vxj, vyj, omega, model, coef, c, supply_force, tangential_factor=1.0):
     """Fluid-film force on the journal, Eqs. (4)-(8), Cartesian.
@@ -379,21 +448,9 @@ def _rhs(xc, vxc, yc, vyc, xj, yj, theta, omega, alpha, q):
         )
         ax += fx * im
         ay += fy * im
-    f0x, f0y, dxx, dxy, dyx, dyy, eps2 = film_terms(
-        xj,
-        yj,
-        omega,
-        q[P_MODEL],
-        q[P_BEARING_COEFFICIENT],
-        q[P_TANGENTIAL_COEFFICIENT],
-        q[P_CLEARANCE],
-        q[P_SUPPLY_FORCE],
-    )
-    if eps2 >= q[N_PARAMS]:
-        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
-    # Eqs. (12)-(13): f0 + D v = -k (r_c - r_j) - P, P the external preload on the journal
-    gx = -sx - f0x
-    gy = -sy - f0y
+    # Eqs. (12)-(13): f0 + D v = g, g = -k (r_c - r_j) - P, P the external preload on the journal
+    gx = -sx
+    gy = -sy
     if q[P_PRELOAD_ON] != 0.0:
         gx -= q[P_PRELOAD_X]
         gy -= q[P_PRELOAD_Y]
@@ -405,10 +462,20 @@ def _rhs(xc, vxc, yc, vyc, xj, yj, theta, omega, alpha, q):
             a2c = c2 * q[P_PRELOAD_2X_COS] - s2 * q[P_PRELOAD_2X_SIN]
             gx -= q[P_PRELOAD_2X] * a2s
             gy += q[P_PRELOAD_2X] * a2c
-    det = dxx * dyy - dxy * dyx
-    idet = 1.0 / det  # one division on the chain, not two
-    vxj = (gx * dyy - dxy * gy) * idet
-    vyj = (dxx * gy - dyx * gx) * idet
+    vxj, vyj, eps2 = _journal_velocity(
+        xj,
+        yj,
+        gx,
+        gy,
+        omega,
+        q[P_MODEL],
+        q[P_BEARING_COEFFICIENT],
+        q[P_TANGENTIAL_COEFFICIENT],
+        q[P_CLEARANCE],
+        q[P_SUPPLY_FORCE],
+    )
+    if eps2 >= q[N_PARAMS]:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
     return vxc, ax, vyc, ay, vxj, vyj, True
 
 
