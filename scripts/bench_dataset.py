@@ -9,11 +9,14 @@
    per core.
 2. One corpus item as a worker makes it (``dataset.make_item``: the bag, then its labels read
    back, message counts and SHA-256), x real time.
-3. A corpus of --items healthy items of --item-seconds each on a Dask ``LocalCluster`` of one
-   worker and of two (processes, one thread each): wall time and speed-up.  The machine's other
-   load is printed; on a shared machine the speed-up is bounded by the cores actually free.
+3. A corpus of --items healthy items of --item-seconds each (default 16 x 45 s: 12 simulated
+   minutes, items of the baseline corpus's mean length) on a Dask ``LocalCluster`` of one
+   worker and of two (processes, one thread each), in --rounds paired rounds: wall times and
+   the median speed-up.  The machine's other load is printed; on a shared machine the speed-up
+   is bounded by the cores actually free.
 
-    python scripts/bench_dataset.py [--repeats 5] [--items 8] [--item-seconds 30] [--json FILE]
+    python scripts/bench_dataset.py [--repeats 5] [--items 16] [--item-seconds 45] [--rounds 3]
+                                    [--json FILE]
 """
 
 from __future__ import annotations
@@ -124,15 +127,13 @@ def item_speed(repeats: int) -> float:
     return task.duration / median_time(once, repeats)
 
 
-def scaling(items: int, seconds: float) -> dict:
-    from distributed import LocalCluster
-
-    spec = dataset.parse_spec(
+def _corpus_spec(seed: int, items: int, seconds: float, name: str = "healthy") -> dataset.Spec:
+    return dataset.parse_spec(
         {
-            "seed": 2,
+            "seed": seed,
             "groups": [
                 {
-                    "name": "healthy",
+                    "name": name,
                     "count": items,
                     "template": dict(DEFAULT_STREAM, duration=seconds),
                     "draw": {"overrides.speed": {"uniform": [25.0, 40.0]}},
@@ -140,47 +141,58 @@ def scaling(items: int, seconds: float) -> dict:
             ],
         }
     )
-    out, load, client_cpu = {}, {}, {}
-    for workers in (1, 2):
-        with LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-        ) as cluster:
-            d = tempfile.mkdtemp(prefix="bench_dataset-")
-            try:  # warm the workers (imports, compiled code) on a throw-away corpus
-                warm = dataset.parse_spec(
-                    {
-                        "seed": 3,
-                        "groups": [
-                            {
-                                "name": "w",
-                                "count": workers,
-                                "template": dict(DEFAULT_STREAM, duration=1.0),
-                            }
-                        ],
-                    }
-                )
-                dataset.generate(warm, Path(d) / "warm", scheduler=cluster.scheduler_address)
-                load[workers] = os.getloadavg()[0]
-                t, c = time.perf_counter(), time.process_time()
-                dataset.generate(spec, Path(d) / "c", scheduler=cluster.scheduler_address)
-                out[workers] = time.perf_counter() - t
-                client_cpu[workers] = (time.process_time() - c) / items
-            finally:
-                shutil.rmtree(d)
+
+
+def corpus_wall(workers: int, spec: dataset.Spec) -> tuple[float, float, float]:
+    """``(wall s, load average before, the client's CPU s)`` of ``spec`` on a fresh
+    ``LocalCluster`` of ``workers`` processes (one thread each), started and warmed first."""
+    from distributed import LocalCluster
+
+    with LocalCluster(
+        n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        d = tempfile.mkdtemp(prefix="bench_dataset-")
+        try:  # warm the workers (imports, compiled code) on a throw-away corpus
+            warm = _corpus_spec(3, workers, 1.0, "w")
+            dataset.generate(warm, Path(d) / "warm", scheduler=cluster.scheduler_address)
+            load = os.getloadavg()[0]
+            t, c = time.perf_counter(), time.process_time()
+            dataset.generate(spec, Path(d) / "c", scheduler=cluster.scheduler_address)
+            return time.perf_counter() - t, load, time.process_time() - c
+        finally:
+            shutil.rmtree(d)
+
+
+def scaling(items: int, seconds: float, rounds: int) -> dict:
+    """One worker against two, in ``rounds`` paired rounds (1 then 2 workers, the same corpus).
+
+    The machine's speed drifts by tens of per cent over minutes; a round's two runs are
+    seconds apart, so each round's ratio compares like with like, and the median of the
+    rounds' ratios is the figure.
+    """
+    spec = _corpus_spec(2, items, seconds)
+    rows = []
+    for _ in range(rounds):
+        row = {}
+        for workers in (1, 2):
+            wall, load, client = corpus_wall(workers, spec)
+            row[workers] = {"wall_s": wall, "load_average_before": load, "client_cpu_s": client}
+        row["speedup"] = row[1]["wall_s"] / row[2]["wall_s"]
+        rows.append(row)
     return {
-        "wall_s": out,
-        "x_real_time": {w: items * seconds / s for w, s in out.items()},
-        "speedup": out[1] / out[2],
-        "load_average_before": load,
-        "client_cpu_s_per_item": client_cpu,
+        "items": items,
+        "item_seconds": seconds,
+        "rounds": rows,
+        "speedup": statistics.median(r["speedup"] for r in rows),
     }
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--items", type=int, default=8)
-    ap.add_argument("--item-seconds", type=float, default=30.0)
+    ap.add_argument("--items", type=int, default=16)
+    ap.add_argument("--item-seconds", type=float, default=45.0)
+    ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--json", help="write the figures here too")
     args = ap.parse_args()
     print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
@@ -192,15 +204,21 @@ def main() -> int:
     res["item_x_real_time"] = item_speed(args.repeats)
     item = res["item_x_real_time"]
     print(f"\none corpus item (bag + labels + counts + sha256): {item:.0f}x real time")
-    sc = res["scaling"] = scaling(args.items, args.item_seconds)
-    print(f"\nDask LocalCluster, {args.items} items x {args.item_seconds:g} s:")
-    for w in (1, 2):
-        print(
-            f"  {w} worker(s): {sc['wall_s'][w]:6.2f} s, {sc['x_real_time'][w]:5.0f}x real time "
-            f"(load average before {sc['load_average_before'][w]:.2f}; the client's CPU "
-            f"{1000 * sc['client_cpu_s_per_item'][w]:.0f} ms per item)"
+    sc = res["scaling"] = scaling(args.items, args.item_seconds, args.rounds)
+    print(
+        f"\nDask LocalCluster, {args.items} items x {args.item_seconds:g} s, {args.rounds} paired "
+        "rounds (1 worker, then 2):"
+    )
+    for k, row in enumerate(sc["rounds"], 1):
+        cells = "; ".join(
+            f"{w} worker(s) {row[w]['wall_s']:5.2f} s = "
+            f"{args.items * args.item_seconds / row[w]['wall_s']:4.0f}x (load "
+            f"{row[w]['load_average_before']:.2f}, client "
+            f"{1000 * row[w]['client_cpu_s'] / args.items:.0f} ms/item)"
+            for w in (1, 2)
         )
-    print(f"  speed-up 2 vs 1: {sc['speedup']:.2f} (target {TARGET_SCALING})")
+        print(f"  round {k}: {cells}; speed-up {row['speedup']:.2f}")
+    print(f"  speed-up 2 vs 1, median of rounds: {sc['speedup']:.2f} (target {TARGET_SCALING:g})")
     print(f"load average after: {os.getloadavg()[0]:.2f}")
     best = res["synthesis_x_real_time"]["default"]["bag, none"]
     verdict = {True: "met", False: "NOT met"}

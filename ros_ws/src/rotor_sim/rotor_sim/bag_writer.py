@@ -18,7 +18,6 @@ from their bytes.
 
 from __future__ import annotations
 
-import copy
 import errno
 import io
 import logging
@@ -92,8 +91,10 @@ _QOS_TEXT: dict[str, str] = {}
 
 
 def _qos_sequence(profiles: Sequence[dict]) -> list[dict]:
-    # metadata.yaml v9 form: a YAML sequence of maps.  Fresh copies, so PyYAML writes no anchors.
-    return [copy.deepcopy(dict(p)) for p in profiles]
+    # metadata.yaml v9 form: a YAML sequence of maps.  Fresh copies, so PyYAML writes no anchors
+    # (topics share profiles); a profile is a map of scalars and of maps of scalars, so two
+    # levels of copying are all of it, at a tenth of deepcopy's cost.
+    return [{k: dict(v) if isinstance(v, dict) else v for k, v in p.items()} for p in profiles]
 
 
 def default_bag_name() -> str:
