@@ -85,7 +85,7 @@ def _run(args):
         argv = shlex.split(prefix) + argv
     sys.stdout.flush()
     if package != OWN_PACKAGE:
-        # only rotor_sim's executables unblock the stop signals themselves (rotor_sim.nodes.stop)
+        # only rotor_sim's executables unblock the stop signals themselves (rotor_sim.stop)
         if set(signal.sigpending()) & set(STOP_SIGNALS):
             return 130  # stopped before it started
         signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)

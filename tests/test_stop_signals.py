@@ -3,7 +3,9 @@
 * Ctrl-C in a terminal: SIGINT to the whole foreground process group, pressed twice;
 * ``timeout -s INT``: timeout(1) signals its child, then its whole group;
 * SIGTERM from a service manager: to the main process, or (systemd's
-  control-group mode) to every process of the service.
+  control-group mode) to every process of the service;
+* the same three to ``python -m rotor_sim dataset`` with one and two worker processes,
+  after which the same command finishes the corpus to the bytes of an uninterrupted run.
 
 Two busy loops keep both cores loaded throughout (a loaded workstation):
 that is what opened the races this guards against (a KeyboardInterrupt inside
@@ -14,14 +16,18 @@ specification, and the probe streams by decoding every block with rclpy.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
 import shutil
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
 import pytest
+import yaml
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import PointCloud2
 
@@ -261,3 +267,123 @@ def test_signals_while_the_process_exits_change_nothing(cpu_load, tmp_path, exe,
     assert_clean(run, run.finish(20))
     if exe == "recorder":
         assert verify_bag(tmp_path / "rec") == []
+
+
+# -- python -m rotor_sim dataset: the long multi-process command ------------------------------
+STOP_CORPUS = {
+    "name": "stop",
+    "seed": 9,
+    "groups": [
+        {
+            "name": "healthy",
+            "count": 10,
+            "template": {"case": 4, "bearing": "cavitated", "duration": 20.0, "events": []},
+            "draw": {"overrides.speed": {"uniform": [28.0, 34.0]}},
+        }
+    ],
+}
+
+
+@pytest.fixture(scope="module")
+def stop_corpus(tmp_path_factory) -> tuple[Path, dict[str, bytes]]:
+    """The spec file, and the corpus it makes in one uninterrupted run (every file's bytes)."""
+    from rotor_sim import dataset
+
+    d = tmp_path_factory.mktemp("stop_corpus")
+    spec = d / "stop.yaml"
+    spec.write_text(yaml.safe_dump(STOP_CORPUS, sort_keys=False), encoding="utf-8")
+    dataset.generate(dataset.load_spec(spec), d / "whole", jobs=1)
+    return spec, _tree(d / "whole")
+
+
+def _tree(d: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(d)): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+@pytest.mark.parametrize("how", ["ctrl_c_twice", "sigterm_main", "sigterm_every_process"])
+def test_dataset_stops_cleanly_then_resumes(cpu_load, stop_corpus, tmp_path, jobs, how):
+    spec, whole = stop_corpus
+    out = tmp_path / "corpus"
+    run = Run(
+        [sys.executable, "-m", "rotor_sim", "dataset", str(spec), "--out", str(out)]
+        + ["--jobs", str(jobs)],
+        tmp_path / "dataset.log",
+    )
+    end = time.monotonic() + 60
+    while not (out / "items").is_dir() or not any((out / "items").iterdir()):
+        assert run.proc.poll() is None, run.output[-3000:]
+        assert time.monotonic() < end, run.output[-3000:]
+        time.sleep(0.02)
+    time.sleep(0.1 * jobs)  # items in flight, a worker mid-bag
+    sig = signal.SIGTERM
+    if how == "ctrl_c_twice":
+        sig = signal.SIGINT
+        os.killpg(run.proc.pid, sig)
+        time.sleep(0.05)
+        os.killpg(run.proc.pid, sig)
+    elif how == "sigterm_main":
+        run.proc.send_signal(sig)
+    else:
+        pids = run.group_pids()
+        for pid in pids:
+            try:
+                os.kill(pid, sig)
+            except ProcessLookupError:
+                pass
+    code = run.finish(30)
+    text = run.output
+    assert code == 128 + sig, f"exit {code}:\n{text[-3000:]}"
+    assert f"stopped by {sig.name}" in text and "Traceback" not in text, text[-3000:]
+    left = subprocess.run(
+        ["pgrep", "-s", str(run.proc.pid)], capture_output=True, text=True
+    ).stdout.split()
+    assert left == [], f"processes of the run still alive: {left}"
+    # from the bytes: the manifest lists finished items only, each intact and as listed
+    doc = json.loads((out / "manifest.json").read_text())
+    assert doc["complete"] is False
+    listed = {i["id"]: i for i in doc["items"]}
+    on_disk = sorted(p.name for p in (out / "items").iterdir())
+    assert set(listed) <= set(on_disk) and len(on_disk) < 10, (sorted(listed), on_disk)
+    assert not (out / ".partial").exists()
+    for name in on_disk:
+        assert verify_bag(out / "items" / name) == [], name
+    for name, rec in listed.items():
+        for f, sha in rec["sha256"].items():
+            assert hashlib.sha256((out / "items" / name / f).read_bytes()).hexdigest() == sha
+    # the same command again finishes it: the corpus of one uninterrupted run, byte for byte
+    again = subprocess.run(
+        [sys.executable, "-m", "rotor_sim", "dataset", str(spec), "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert _tree(out) == whole
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_offline_scenario_bag_is_finished_on_a_stop(cpu_load, tmp_path, sig):
+    # python -m rotor_sim simulate --scenario writes a bag straight from the model: a stop
+    # (twice, to the whole group) ends it between two batches, every file finished
+    out = tmp_path / "bag"
+    run = Run(
+        [sys.executable, "-m", "rotor_sim", "simulate", "--scenario", "fouling"]
+        + ["--duration", "600", "--out", str(out)],
+        tmp_path / "simulate.log",
+    )
+    end = time.monotonic() + 60
+    while not (out.is_dir() and any(out.glob("*.mcap"))):
+        assert run.proc.poll() is None, run.output[-3000:]
+        assert time.monotonic() < end, run.output[-3000:]
+        time.sleep(0.05)
+    time.sleep(1.0)
+    os.killpg(run.proc.pid, sig)
+    time.sleep(0.05)
+    os.killpg(run.proc.pid, sig)
+    code = run.finish(30)
+    text = run.output
+    assert code == 128 + sig, f"exit {code}:\n{text[-3000:]}"
+    assert f"stopped by {sig.name}" in text and "Traceback" not in text, text[-3000:]
+    blocks = check_bag(out)  # from its bytes: complete, from t = 0, no gap, both planes
+    assert max(blocks.values()) < 600 * 20  # stopped, not run to its end

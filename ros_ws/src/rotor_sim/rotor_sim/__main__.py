@@ -1,8 +1,6 @@
 """Entry point of ``python -m rotor_sim``."""
 
-import sys
-
-from .cli import main
+from .cli import console_main
 
 if __name__ == "__main__":
-    sys.exit(main())
+    console_main()

@@ -9,7 +9,7 @@ dependency text, channel metadata ``offered_qos_profiles`` and
 
 The writer is a context manager that always finishes its files.  It is not
 itself protected against ``KeyboardInterrupt``: rotor_sim's processes never
-raise one (:mod:`rotor_sim.nodes.stop`); a program of one's own that writes
+raise one (:mod:`rotor_sim.stop`); a program of one's own that writes
 bags should do the same, or mask signals around :meth:`BagWriter.close`.
 When a write fails (disk full), the bag is closed as far as the disk allows
 and ``metadata.yaml`` is written from what the files really hold, read back

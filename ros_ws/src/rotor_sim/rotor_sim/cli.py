@@ -24,9 +24,10 @@ from .cli_args import (
     overrides,
     positive_float,
 )
-from .errors import ParameterError, RotorSimError, SimulationError
+from .errors import Interrupted, ParameterError, RotorSimError, SimulationError
 from .params import BearingModel
 from .progress import ProgressBar
+from .stop import StopRequest
 
 log = logging.getLogger("rotor_sim")
 
@@ -401,10 +402,25 @@ def _simulate_scenario(args: argparse.Namespace) -> int:
         values["duration"] = args.duration
     cfg = SimulatorConfig.from_flat(sc.case, sc.bearing, values, None, sc)
     bar = ProgressBar(f"scenario {sc.name}")
+    stop = StopRequest().install()  # a signal asks; the bag is finished between two batches
+
+    def progress(frac: float) -> None:
+        bar(frac)
+        stop.check()
+
     try:
-        path, counts = write_bag(cfg, args.out, args.namespace, progress=bar)
+        path, counts = write_bag(cfg, args.out, args.namespace, progress=progress)
+    except Interrupted as exc:
+        bar.close()
+        print(
+            f"rotor_sim simulate: {exc}; the bag {args.out} is finished with the blocks made "
+            "so far",
+            file=sys.stderr,
+        )
+        return 128 + exc.signum
     finally:
         bar.close()
+        stop.restore()
     log.info("wrote %d messages to %s", sum(counts.values()), path)
     return 0
 
@@ -458,4 +474,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def console_main() -> None:
     """Console-script wrapper (``ros2 run rotor_sim rotor_sim simulate ...``)."""
-    sys.exit(main())
+    code = main()
+    # the work is done: a late Ctrl-C while the interpreter shuts down changes nothing
+    StopRequest().ignore_from_now()
+    sys.exit(code)

@@ -67,6 +67,7 @@ from .yaml_file import read_yaml
 from .params import PARAMETERS
 from .probe import PROBE_SETTINGS
 from .scenario import ScenarioError, parse, resolve_path
+from .stop import StopRequest
 
 log = logging.getLogger(__name__)
 
@@ -478,7 +479,10 @@ class ItemResult:
 
 
 def make_item(
-    task: ItemTask, workdir: str | None = None, shared: tuple[str, str, str] | None = None
+    task: ItemTask,
+    workdir: str | None = None,
+    shared: tuple[str, str, str] | None = None,
+    stop: StopRequest | None = None,
 ) -> ItemResult:
     """Write item ``task``'s bag and describe it; the unit of work of local and Dask workers.
 
@@ -493,11 +497,16 @@ def make_item(
         The client's staging directory, for a worker without ``workdir``: when this worker sees
         the token file there with that text (the same machine, or a shared file system), it
         writes the bag straight into the directory and returns no bytes.
+    stop : StopRequest, optional
+        Checked between batches of blocks (in-process items): a stop request finishes the
+        half-made bag's file and raises :class:`~rotor_sim.errors.Interrupted`.
 
     Raises
     ------
     DatasetError
         The journal reached the bearing wall (the drawn values are too severe).
+    rotor_sim.errors.Interrupted
+        ``stop`` was requested (the bag is incomplete: the caller discards it).
     """
     from .rig_bag import write_bag
     from .simulator_config import SimulatorConfig, scenario_values
@@ -520,6 +529,7 @@ def make_item(
                 compression=task.compression,
                 chunk_size=CHUNK_SIZE,
                 strict=True,
+                progress=None if stop is None else lambda _frac: _check_stop(stop),
             )
         except SimulationError as exc:
             raise DatasetError(f"item {task.id} {task.params}: {exc}") from None
@@ -592,29 +602,54 @@ def _sha256(path: Path) -> str:
 
 
 # -- executors ----------------------------------------------------------------------------------
-def _run_inline(tasks: list[ItemTask], workdir: Path) -> Iterator[tuple[ItemTask, ItemResult]]:
+#: How often (s) a run that waits for its workers looks for a stop request.
+STOP_POLL = 0.05
+
+
+def _check_stop(stop: StopRequest | None) -> None:
+    if stop is not None:
+        stop.check()
+
+
+def _run_inline(
+    tasks: list[ItemTask], workdir: Path, stop: StopRequest | None = None
+) -> Iterator[tuple[ItemTask, ItemResult]]:
     for t in tasks:
-        yield t, make_item(t, str(workdir))
+        _check_stop(stop)
+        yield t, make_item(t, str(workdir), stop=stop)
 
 
 def _run_processes(
-    tasks: list[ItemTask], workdir: Path, jobs: int
+    tasks: list[ItemTask], workdir: Path, jobs: int, stop: StopRequest | None = None
 ) -> Iterator[tuple[ItemTask, ItemResult]]:
     by_index = {t.index: t for t in tasks}
-    pool = multiprocessing.Pool(jobs, initializer=_ignore_sigint)
+    pool = multiprocessing.Pool(jobs, initializer=_worker_signals)
     try:
         work = [(t, str(workdir)) for t in tasks]
-        for res in pool.imap_unordered(_make_item_star, work, chunksize=1):
+        results = pool.imap_unordered(_make_item_star, work, chunksize=1)
+        while True:
+            try:
+                # a bounded wait, so that a stop request is seen while items run (a worker
+                # killed by a control-group SIGTERM would otherwise leave this waiting for ever)
+                res = results.next(timeout=STOP_POLL)
+            except multiprocessing.TimeoutError:
+                _check_stop(stop)
+                continue
+            except StopIteration:
+                break
             yield by_index[res.record_index], res
         pool.close()
     finally:
-        pool.terminate()  # an error or Ctrl-C: stop the items still running, now
+        pool.terminate()  # an error or a stop: end the items still running, now
         pool.join()
 
 
-def _ignore_sigint() -> None:
-    # Ctrl-C reaches the whole process group: the parent stops the workers itself
+def _worker_signals() -> None:
+    # Ctrl-C reaches the whole process group: the parent stops the workers itself (with
+    # pool.terminate, a SIGTERM, which must keep its default action here: a forked worker
+    # inherits the parent's stop handler, which only records)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def _make_item_star(args: tuple) -> ItemResult:
@@ -645,7 +680,7 @@ def _connect(address: str):
 
 
 def _run_dask(
-    tasks: list[ItemTask], client, workdir: Path | None
+    tasks: list[ItemTask], client, workdir: Path | None, stop: StopRequest | None = None
 ) -> Iterator[tuple[ItemTask, ItemResult]]:
     from distributed import as_completed
 
@@ -665,7 +700,7 @@ def _run_dask(
         for t in tasks
     }
     try:
-        for fut in as_completed(list(futures), loop=client.loop):
+        for fut in _completed(as_completed(list(futures), loop=client.loop), stop):
             t = futures[fut]
             try:
                 result = fut.result()
@@ -680,6 +715,22 @@ def _run_dask(
     finally:
         for fut in futures:
             fut.cancel()
+
+
+def _completed(ac, stop: StopRequest | None) -> Iterator:
+    """The futures of ``ac`` (a ``distributed.as_completed``) as they finish; with ``stop``,
+    looked for every :data:`STOP_POLL` s, so that a stop request is seen while items run."""
+    if stop is None:
+        yield from ac
+        return
+    while True:
+        _check_stop(stop)
+        if ac.has_ready():
+            yield next(ac)
+        elif ac.is_empty():
+            return
+        else:
+            time.sleep(STOP_POLL)
 
 
 # -- the corpus ---------------------------------------------------------------------------------
@@ -715,6 +766,7 @@ def generate(
     scheduler: str | None = None,
     progress: Callable[[int, int, float, float, float], None] | None = None,
     share_disk: bool = True,
+    stop: StopRequest | None = None,
 ) -> Corpus:
     """Make every item of ``spec`` under ``out`` and write the manifest.
 
@@ -738,12 +790,18 @@ def generate(
     share_disk : bool
         With ``scheduler``: let workers that see ``out`` (this machine, a shared file system)
         write their bags into it directly; False: every worker sends its bags' bytes.
+    stop : StopRequest, optional
+        The process's stop signals (:mod:`rotor_sim.stop`), looked at while items run: a stop
+        request ends the run as an error does (finished items stay, the manifest lists them
+        and says ``complete: false``, half-made bags are removed).
 
     Raises
     ------
     DatasetError
         Bad output directory, a different corpus there, or an item that cannot be made (the
         manifest then says ``complete: false``).
+    rotor_sim.errors.Interrupted
+        ``stop`` was requested.
     """
     start = time.perf_counter()
     tasks = spec.tasks(seed)
@@ -752,7 +810,7 @@ def generate(
     _check_out(out, spec, seed)
     client = _connect(scheduler) if scheduler else None  # before anything is written
     try:
-        return _generate(spec, tasks, seed, out, jobs, client, progress, start, share_disk)
+        return _generate(spec, tasks, seed, out, jobs, client, progress, start, share_disk, stop)
     finally:
         if client is not None:
             client.close()
@@ -765,7 +823,7 @@ def generate(
 MANIFEST_INTERVAL = 2.0
 
 
-def _generate(spec, tasks, seed, out, jobs, client, progress, start, share_disk) -> Corpus:
+def _generate(spec, tasks, seed, out, jobs, client, progress, start, share_disk, stop) -> Corpus:
     previous = _prepare(out, spec, seed)
     items_dir = out / "items"
     partial = out / _PARTIAL
@@ -795,11 +853,11 @@ def _generate(spec, tasks, seed, out, jobs, client, progress, start, share_disk)
     if todo:
         partial.mkdir(exist_ok=True)
         if client is not None:
-            runs = _run_dask(todo, client, partial if share_disk else None)
+            runs = _run_dask(todo, client, partial if share_disk else None, stop)
         elif jobs > 1:
-            runs = _run_processes(todo, partial, jobs)
+            runs = _run_processes(todo, partial, jobs, stop)
         else:
-            runs = _run_inline(todo, partial)
+            runs = _run_inline(todo, partial, stop)
         made_s = 0.0
         written = time.monotonic()
         try:
@@ -816,6 +874,7 @@ def _generate(spec, tasks, seed, out, jobs, client, progress, start, share_disk)
                         progress(
                             len(records), len(tasks), done_s + made_s, total_s, made_s / todo_s
                         )
+                    _check_stop(stop)
         finally:
             try:  # every installed item listed, however the loop ended
                 _write_manifest(out, spec, seed, tasks, records)

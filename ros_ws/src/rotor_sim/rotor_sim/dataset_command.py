@@ -9,9 +9,12 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import sys
 
 from .cli_args import file_access, positive_int
+from .errors import Interrupted
 from .progress import ProgressBar
+from .stop import StopRequest
 
 log = logging.getLogger("rotor_sim")
 
@@ -68,6 +71,9 @@ def cmd_dataset(args: argparse.Namespace) -> int:
         )
         bar(frac)
 
+    # SIGINT/SIGTERM only ask for a stop, looked at between batches and while waiting for
+    # workers: a signal never cuts a bag, the manifest or the pool's shutdown half-way
+    stop = StopRequest().install()
     try:
         with file_access(args.out):
             corpus = generate(
@@ -77,9 +83,19 @@ def cmd_dataset(args: argparse.Namespace) -> int:
                 jobs=jobs,
                 scheduler=args.scheduler,
                 progress=progress,
+                stop=stop,
             )
+    except Interrupted as exc:
+        bar.close()  # the message on a line of its own
+        print(
+            f"rotor_sim dataset: {exc}; the finished items stay in {args.out} (manifest "
+            "complete: false); run the same command again to finish the corpus",
+            file=sys.stderr,
+        )
+        return 128 + exc.signum
     finally:
         bar.close()
+        stop.restore()
     rate = corpus.simulated_s / corpus.wall_s if corpus.wall_s > 0 else 0.0
     log.info(
         "%s: %d items (%d made, %d already there), %.1f simulated min made in %.1f s (%.0fx "

@@ -57,3 +57,19 @@ class JournalContactError(SimulationError):
 
 class NonFiniteStateError(SimulationError):
     """The state stopped being finite (the step is far too large)."""
+
+
+class Interrupted(RotorSimError):
+    """A stop signal arrived, and the work stopped at a safe point (its files finished).
+
+    Parameters
+    ----------
+    signum : int
+        The first stop signal (its number), for the exit code ``128 + signum``.
+    message : str
+        What was kept and how to go on.
+    """
+
+    def __init__(self, signum: int, message: str) -> None:
+        self.signum = int(signum)
+        super().__init__(message)

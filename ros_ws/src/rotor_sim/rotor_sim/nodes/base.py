@@ -7,7 +7,7 @@ a count of work done (so the stop can drain queued messages), and ``close()``
 down, so its logging still reaches ``/rosout``.
 
 :func:`run_node` is the signal-safe spin: signals only set a flag
-(:mod:`.stop`), the loop polls it between callbacks, and the stop path --
+(:mod:`rotor_sim.stop`), the loop polls it between callbacks, and the stop path --
 drain, ``close()``, ``destroy_node()``, shutdown -- runs to its end whatever
 signals arrive meanwhile.  It also avoids ``rclpy.spin_until_future_complete``,
 which in rclpy 7.1 adds a done-callback to the future on every iteration (a
@@ -34,7 +34,7 @@ from rclpy.task import Future
 
 from ..errors import RotorSimError
 from .ros_args import RosArgsError, check_ros_args
-from .stop import StopRequest
+from ..stop import StopRequest
 
 #: Longest wait (s) inside one executor turn, i.e. how late a stop signal may be noticed when idle.
 POLL = 0.1

@@ -1,6 +1,6 @@
 """Console entry points (``ros2 run rotor_sim <executable>``).
 
-Each one installs the stop-signal handlers (:mod:`.stop`) *before* rclpy and
+Each one installs the stop-signal handlers (:mod:`rotor_sim.stop`) *before* rclpy and
 the node module are imported, so that a Ctrl-C during start-up is a clean stop
 too, not a ``KeyboardInterrupt`` traceback from inside an import; and once
 ``main`` has returned, it ignores them (:meth:`.StopRequest.ignore_from_now`).
@@ -11,7 +11,7 @@ from __future__ import annotations
 import importlib
 import sys
 
-from .stop import StopRequest
+from ..stop import StopRequest
 
 
 def _run(module: str) -> None:

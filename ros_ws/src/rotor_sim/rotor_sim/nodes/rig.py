@@ -29,7 +29,7 @@ from pathlib import Path
 from ..bag_writer import default_bag_name
 from ..errors import RotorSimError
 from ..scenario import load as load_scenario
-from .stop import StopRequest
+from ..stop import StopRequest
 
 #: Longest wait (s) for the simulator, then for analyzer and recorder, after their stop signal.
 STOP_TIMEOUT = {"simulator": 15.0, "others": 20.0}

@@ -1,5 +1,7 @@
 """Signals that only *ask* a process to stop (no rclpy here: installed before rclpy is imported).
 
+Used by every node, the rig and ``python -m rotor_sim dataset``.
+
 Python raises ``KeyboardInterrupt`` between any two bytecodes of the main
 thread: inside a library's write, inside MCAP chunk finalisation, inside
 ``destroy_node``.  A stop path that can be cut half-way corrupts bags and
@@ -17,6 +19,8 @@ from __future__ import annotations
 
 import signal
 
+from .errors import Interrupted
+
 #: The signals users stop things with: a terminal's Ctrl-C, a service manager or container stop.
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
@@ -26,11 +30,12 @@ class StopRequest:
 
     def __init__(self) -> None:
         self.signals: list[int] = []
+        self._previous: dict[int, object] = {}
 
     def install(self) -> "StopRequest":
         """Take over SIGINT and SIGTERM for this process (main thread only)."""
         for sig in STOP_SIGNALS:
-            signal.signal(sig, self._on_signal)
+            self._previous[sig] = signal.signal(sig, self._on_signal)
         # `ros2 run` (rotor_sim's shim) blocks these until now: a signal sent during start-up
         # is pending, and is delivered here, to the handler, as a stop request.
         signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
@@ -49,6 +54,23 @@ class StopRequest:
     def hurry(self) -> bool:
         """More than one stop signal has arrived: skip waits, still finish every file."""
         return len(self.signals) > 1
+
+    def check(self) -> None:
+        """Raise :class:`~rotor_sim.errors.Interrupted` here if a stop signal has arrived.
+
+        Called by long work at its safe points (between batches of blocks, while waiting for
+        workers), so that the exception starts where nothing is half-written.
+        """
+        if self.signals:
+            signum = self.signals[0]
+            raise Interrupted(signum, f"stopped by {signal.Signals(signum).name}")
+
+    def restore(self) -> None:
+        """Give SIGINT and SIGTERM back the handlers :meth:`install` found (a command run
+        inside another program, e.g. a test, leaves it as it was)."""
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+        self._previous.clear()
 
     def ignore_from_now(self) -> None:
         """The stop path has run and the process is exiting: ignore stop signals from now on.
