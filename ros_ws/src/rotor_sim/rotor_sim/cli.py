@@ -26,6 +26,7 @@ from .cli_args import (
 )
 from .errors import Interrupted, ParameterError, RotorSimError, SimulationError
 from .params import BearingModel
+from .output import write_text
 from .progress import ProgressBar
 from .stop import StopRequest
 
@@ -243,7 +244,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
     out = Path(args.out)
     with file_access(args.out):
         out.mkdir(parents=True, exist_ok=True)
-        (out / "stability.json").write_text(text + "\n", encoding="utf-8")
+        write_text(out / "stability.json", text + "\n")
         if not args.no_plots:
             plot_sweep(result, out)
     th = result.threshold
@@ -316,10 +317,8 @@ def cmd_analyze(args: argparse.Namespace) -> int:
             plane.pop("windows")
     text = json.dumps(report, indent=1, allow_nan=False)
     if args.out:
-        from pathlib import Path
-
         with file_access(args.out):
-            Path(args.out).write_text(text + "\n")
+            write_text(args.out, text + "\n")
     else:
         print(text)
     return 0
@@ -433,7 +432,7 @@ def cmd_labels(args: argparse.Namespace) -> int:
         text = to_csv(read_labels(args.bag))
     if args.out:
         with file_access(args.out):
-            Path(args.out).write_text(text, encoding="utf-8")
+            write_text(args.out, text)
     else:
         sys.stdout.write(text)
     return 0
