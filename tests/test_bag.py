@@ -266,3 +266,39 @@ def test_write_block_is_write_for_each(tmp_path, max_file_size):
     assert out["batch_meta"] == out["each_meta"]
     if max_file_size:
         assert len(out["each"]) > 1
+
+
+@pytest.mark.parametrize("max_file_size", [0, 3000])
+def test_write_columns_is_write_for_each(tmp_path, max_file_size):
+    """BagWriter.write_columns (rows of like blocks as arrays, the offline writer's batches)
+    makes the bag write() makes, with and without file splits, chunks ending inside rows."""
+    import numpy as np
+
+    from rotor_sim.bag_reader import TopicInfo
+    from rotor_sim.bag_writer import BagWriter
+
+    names = ["/t0", "/t1", "/t2"]
+    rng = np.random.default_rng(3)
+    cols = [rng.integers(0, 256, (40, w), dtype=np.uint8) for w in (300, 5, 64)]
+    times = 1000 * np.arange(40)
+    out = {}
+    for mode in ("each", "columns"):
+        d = tmp_path / mode / "bag"
+        with BagWriter(d, "none", max_file_size=max_file_size, chunk_size=1000) as w:
+            for n in names:
+                w.add_topic(TopicInfo(n, "std_msgs/msg/String", ()))
+            if mode == "columns":
+                for i in range(0, 40, 7):  # batches of 7 rows, the last one short
+                    w.write_columns(names, [c[i : i + 7] for c in cols], times[i : i + 7])
+            else:
+                for i, t in enumerate(times):
+                    for n, c in zip(names, cols):
+                        w.write(n, c[i].tobytes(), int(t), int(t))
+            counts = dict(w.counts)
+        out[mode] = sorted((p.name, p.read_bytes()) for p in d.glob("*.mcap"))
+        meta = (d / "metadata.yaml").read_text()
+        out[mode + "_meta"] = (meta[: meta.index("custom_data")], counts)
+    assert out["columns"] == out["each"]
+    assert out["columns_meta"] == out["each_meta"]
+    if max_file_size:
+        assert len(out["each"]) > 1

@@ -124,3 +124,39 @@ def test_add_messages_is_add_message_for_each(chunk_size):
                     w.add_message(channel, t, data, t)
         w.finish()
     assert many.getvalue() == one.getvalue()
+
+
+@pytest.mark.parametrize("chunk_size", [1, 5000, 37_000, 1 << 20])
+def test_add_columns_is_add_messages_for_each_row(chunk_size):
+    """The batch path (rows of messages from arrays, chunks ending inside rows and between
+    them) writes what one call of add_messages per row writes, byte for byte."""
+    import numpy as np
+
+    rng = np.random.default_rng(chunk_size)
+    widths = (16_160, 72, 12, 1_500)
+    batches = []
+    t = 5_000
+    for b in (1, 7, 40, 3):
+        times = t + 50 * np.arange(b) - rng.choice((0, 0, 7), b)  # now and then out of order
+        t += 50 * b
+        cols = [rng.integers(0, 256, (b, w), dtype=np.uint8) for w in widths]
+        batches.append((times, cols))
+    one, many = io.BytesIO(), io.BytesIO()
+    for stream, columnar in ((one, False), (many, True)):
+        w = McapWriter(stream, chunk_size=chunk_size, compression="")
+        w.start("ros2", "x")
+        w.register_schema("s", "ros2msg", b"")
+        for c in range(5):
+            w.register_channel(f"/c{c}", "cdr", 1, {})
+        w.add_messages([(5, b"first")], 4_000, 4_000)  # the chunk already holds a message
+        for times, cols in batches:
+            channels = [2, 1, 4, 3]
+            if columnar:
+                w.add_columns(channels, cols, times)
+            else:
+                for i, ti in enumerate(times):
+                    w.add_messages(
+                        [(c, col[i].tobytes()) for c, col in zip(channels, cols)], int(ti), int(ti)
+                    )
+        w.finish()
+    assert many.getvalue() == one.getvalue()

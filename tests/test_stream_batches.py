@@ -103,3 +103,55 @@ def test_batches_are_the_single_blocks(name, sc):
     if name == "wall":
         assert want[-1][-1] is not None and "wall" in want[-1][-1]
         assert want[-1][3] < cfg.block_samples  # the last good block is short
+
+
+@pytest.mark.parametrize(
+    "name,sc", list(scenarios()), ids=lambda v: v if isinstance(v, str) else ""
+)
+def test_batch_messages_are_the_single_block_messages(name, sc):
+    # the offline writer makes the messages of like blocks as array rows (rig_topics.
+    # block_columns): each row must be block_messages' bytes for its block
+    from rotor_sim import rig_topics
+
+    cfg = config(sc)
+    s = cfg.make_stream()
+    end = int(round(cfg.duration * 1e9))
+    runs = 0
+    while s.time_ns < end:
+        blocks = s.next_blocks(20, end)
+        if not blocks:
+            break
+        i = 0
+        while i < len(blocks):
+            j = i + 1
+            while j < len(blocks) and rig_topics.like_blocks(blocks[i], blocks[j]):
+                j += 1
+            made = rig_topics.block_columns(s, blocks[i:j], align=4) if j - i > 1 else None
+            if made is not None:
+                runs += 1
+                keys, columns = made
+                for k, b in enumerate(blocks[i:j]):
+                    want = rig_topics.block_messages(s, b, align=4)
+                    assert [key for key, _ in want] == keys
+                    assert [c[k].tobytes() for c in columns] == [data for _, data in want]
+            i = j
+    if name in ("healthy_noisy", "fouling", "crack"):
+        assert runs > 0  # the batch path was taken
+
+
+@pytest.mark.parametrize("name", ["blade_loss", "probe_faults", "rub"])
+def test_offline_bag_is_the_same_without_the_batch_path(name, tmp_path, monkeypatch):
+    # the whole bag through rig_bag's columns (array rows, McapWriter.add_columns) and through
+    # the message-by-message path only: the same files, byte for byte
+    from rotor_sim import rig_bag
+
+    sc = load(name)
+    cfg = config(dataclasses.replace(sc, duration=min(sc.duration, 12.0)))
+    columns, messages = tmp_path / "columns" / "bag", tmp_path / "messages" / "bag"
+    rig_bag.write_bag(cfg, columns, compression="none", chunk_size=300_000)
+    monkeypatch.setattr(rig_bag, "like_blocks", lambda a, b: False)
+    rig_bag.write_bag(cfg, messages, compression="none", chunk_size=300_000)
+    files = sorted(p.name for p in messages.iterdir())
+    assert files == sorted(p.name for p in columns.iterdir()) and len(files) == 2
+    for f in files:
+        assert (columns / f).read_bytes() == (messages / f).read_bytes(), f

@@ -27,6 +27,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any, Sequence
 
+import numpy as np
 import yaml
 
 from . import __version__, msgdefs
@@ -330,6 +331,33 @@ class BagWriter:
                 counts = self.counts
                 for topic in written:
                     counts[topic] += 1
+
+    def write_columns(
+        self, topics: Sequence[str], columns: Sequence[np.ndarray], log_times: np.ndarray
+    ) -> None:
+        """:meth:`write_block` of each row: block ``i`` is the messages ``columns[k][i]`` (uint8
+        rows of one length per column, already in the wire form) on ``topics[k]`` at
+        ``log_times[i]`` (ns).  The same bag as :meth:`write_blocks`, with array copies."""
+        if self.failed is not None:
+            raise self.failed
+        times = np.asarray(log_times, np.int64)
+        if self.max_file_size or self.max_file_duration_ns:  # a file may end inside a batch
+            self.write_blocks(
+                [
+                    ([(t, col[i].tobytes()) for t, col in zip(topics, columns)], int(times[i]))
+                    for i in range(times.size)
+                ]
+            )
+            return
+        channels = self._channels
+        try:
+            self._writer.add_columns([channels[t] for t in topics], columns, times)
+        except OSError as exc:
+            self._guard_failed(exc)  # the statistics are then recounted from the file's bytes
+        if times.size:
+            self.files[-1].add(list(topics) * times.size, int(times.min()), int(times.max()))
+            for t in topics:
+                self.counts[t] += times.size
 
     def flush(self) -> None:
         """Push completed chunks to the disk (a crash after this loses only the open chunk)."""

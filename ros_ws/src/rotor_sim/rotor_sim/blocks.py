@@ -22,6 +22,7 @@ from __future__ import annotations
 import functools
 import struct
 from dataclasses import dataclass, field
+from typing import Sequence
 
 import numpy as np
 
@@ -180,6 +181,75 @@ def serialize(block: ProbeBlock, frame_id: str, align: int = 1) -> bytes:
     return b"".join(parts)
 
 
+# -- many blocks at once: one row of bytes per message (the offline writer's batches) ---------
+def stamp_rows(stamps_ns: np.ndarray) -> np.ndarray:
+    """``header.stamp`` of each of ``stamps_ns`` (ns) as CDR bytes: ``(B, 8)`` uint8 rows of
+    little-endian int32 s and uint32 ns (what :func:`ns_to_stamp` and ``struct`` give)."""
+    sec, nsec = np.divmod(np.asarray(stamps_ns, np.int64), 1_000_000_000)
+    if sec.size and (sec.min() < -(2**31) or sec.max() >= 2**31):
+        raise BlockFormatError("a stamp beyond int32 seconds")
+    out = np.empty((sec.size, 2), "<u4")
+    out[:, 0] = sec.astype("<i4").view("<u4")
+    out[:, 1] = nsec
+    return out.view(np.uint8)
+
+
+def serialize_rows(
+    points: Sequence[np.ndarray], stamps_ns: np.ndarray, frame_id: str, align: int = 1
+) -> np.ndarray:
+    """:func:`serialize` of ``B`` blocks of ``n`` samples each, as ``(B, length)`` uint8 rows.
+
+    Row ``i`` is the message of the block stamped ``stamps_ns[i]`` (ns) whose finite
+    ``(n, 4)`` float64 rows (t, x, y, phase) are ``points[i]``: the same bytes as
+    :func:`serialize` of that block, made with array copies instead of one join each.
+    """
+    b = len(stamps_ns)
+    n = points[0].shape[0]
+    lay = _layout(frame_id)
+    data_len = POINT_STEP * n
+    head = b"".join(
+        (
+            b"\x00\x01\x00\x00",
+            bytes(8),  # the stamps, below
+            lay.frame,
+            struct.pack("<II", 1, n),
+            lay.middle,
+            struct.pack("<III", POINT_STEP, POINT_STEP * n, data_len),
+        )
+    )
+    at = len(head) + data_len
+    size = at + 1
+    rows = np.empty((b, size + (-size % align if align > 1 else 0)), np.uint8)
+    rows[:, : len(head)] = np.frombuffer(head, np.uint8)
+    rows[:, 4:12] = stamp_rows(stamps_ns)
+    data = rows[:, len(head) : at]
+    for i, pts in enumerate(points):
+        data[i] = np.ascontiguousarray(pts, "<f8").reshape(-1).view(np.uint8)
+    rows[:, at] = 1  # is_dense
+    rows[:, at + 1 :] = 0
+    return rows
+
+
+def clock_rows(stamps_ns: np.ndarray) -> np.ndarray:
+    """:func:`serialize_clock` of each of ``stamps_ns`` (ns), as ``(B, 12)`` uint8 rows."""
+    rows = np.empty((len(stamps_ns), 12), np.uint8)
+    rows[:, :4] = np.frombuffer(b"\x00\x01\x00\x00", np.uint8)
+    rows[:, 4:] = stamp_rows(stamps_ns)
+    return rows
+
+
+def shaft_rows(stamps_ns: np.ndarray, angles: np.ndarray, speeds: np.ndarray) -> np.ndarray:
+    """:func:`serialize_shaft` of each ``(stamp ns, angle rad, speed rad/s)``, as ``(B, 72)``
+    uint8 rows."""
+    template, angle_at, speed_at = _shaft_layout()
+    rows = np.empty((len(stamps_ns), len(template)), np.uint8)
+    rows[:] = np.frombuffer(template, np.uint8)
+    rows[:, 4:12] = stamp_rows(stamps_ns)
+    rows[:, angle_at : angle_at + 8] = np.asarray(angles, "<f8").reshape(-1, 1).view(np.uint8)
+    rows[:, speed_at : speed_at + 8] = np.asarray(speeds, "<f8").reshape(-1, 1).view(np.uint8)
+    return rows
+
+
 def serialize_clock(ns: int) -> bytes:
     """A serialized ``rosgraph_msgs/Clock`` at ``ns`` (CDR: encapsulation, int32 s, uint32 ns)."""
     sec, nsec = ns_to_stamp(ns)
@@ -194,22 +264,33 @@ def serialize_shaft(stamp_ns: int, angle: float, speed: float) -> bytes:
     float64 sequences start 8-aligned (tested against rclpy's deserializer).
     """
     sec, nsec = ns_to_stamp(stamp_ns)
+    return b"".join(_shaft_parts(struct.pack("<iI", sec, nsec), angle, speed))
+
+
+def _shaft_parts(stamp: bytes, angle: float, speed: float) -> tuple[bytes, ...]:
     # stamp 0..8, frame_id "" (len 1 + NUL) 8..13, pad to 16, names: count 16..20, "shaft" len
     # 20..24, bytes 24..30, pad to 32, position count 32..36, pad to 40, value 40..48, velocity
     # count 48..52, pad to 56, value 56..64, effort count 64..68; no trailing padding (what
     # Fast DDS puts on the wire, and what rosbags' exact-size check accepts)
-    return b"".join(
-        (
-            b"\x00\x01\x00\x00",
-            struct.pack("<iI", sec, nsec),
-            b"\x01\x00\x00\x00\x00\x00\x00\x00",
-            struct.pack("<II", 1, 6),
-            b"shaft\x00\x00\x00",
-            struct.pack("<I4xd", 1, angle),
-            struct.pack("<I4xd", 1, speed),
-            struct.pack("<I", 0),
-        )
+    return (
+        b"\x00\x01\x00\x00",
+        stamp,
+        b"\x01\x00\x00\x00\x00\x00\x00\x00",
+        struct.pack("<II", 1, 6),
+        b"shaft\x00\x00\x00",
+        struct.pack("<I4xd", 1, angle),  # count, padding, value
+        struct.pack("<I4xd", 1, speed),
+        struct.pack("<I", 0),
     )
+
+
+@functools.lru_cache(maxsize=1)
+def _shaft_layout() -> tuple[bytes, int, int]:
+    """The shaft message with zero stamp and values, and where the angle and speed go."""
+    parts = _shaft_parts(bytes(8), 0.0, 0.0)
+    angle_at = sum(map(len, parts[:5])) + 8  # after the position count and its padding
+    speed_at = sum(map(len, parts[:6])) + 8
+    return b"".join(parts), angle_at, speed_at
 
 
 def unpack(

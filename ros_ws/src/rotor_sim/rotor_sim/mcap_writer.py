@@ -15,9 +15,10 @@ from __future__ import annotations
 
 import struct
 import zlib
-from typing import BinaryIO
+from typing import BinaryIO, Sequence
 
 import lz4.frame
+import numpy as np
 import zstandard
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
@@ -222,6 +223,82 @@ class McapWriter:
                 self._chunk_start = log_time
                 self._chunk_end = max(0, log_time)
         self._pos = pos
+
+    def add_columns(
+        self, channel_ids: Sequence[int], columns: Sequence[np.ndarray], log_times: np.ndarray
+    ) -> None:
+        """:meth:`add_messages` of each row: row ``i`` is the messages ``columns[k][i]`` (uint8
+        arrays of one length per column) on ``channel_ids[k]``, logged and published at
+        ``log_times[i]`` (ns).  The same bytes, chunk boundaries included, with array copies
+        for the rows that fit in the open chunk (a batch of the rig's blocks).
+        """
+        if self._finished:
+            raise McapWriterError("add_message after finish")
+        times = np.asarray(log_times, np.int64)
+        b = times.size
+        head = _MESSAGE_HEAD.size
+        starts = []  # each message's record offset in a row of records
+        row = 0
+        for col in columns:
+            starts.append(row)
+            row += head + col.shape[1]
+        i = 0
+        while i < b:
+            # the rows in which no message ends past the chunk size: no chunk ends inside them
+            k = min(b - i, (self._chunk_size - self._pos) // row) if row else b - i
+            if k <= 0:  # the chunk ends inside this row: message by message, as ever
+                t = int(times[i])
+                self.add_messages([(c, col[i].data) for c, col in zip(channel_ids, columns)], t, t)
+                i += 1
+                continue
+            self._put_rows(channel_ids, columns, times[i : i + k], i, starts, row)
+            i += k
+
+    def _put_rows(self, channel_ids, columns, times, first, starts, row) -> None:
+        k = times.size
+        pos = self._pos
+        end = pos + k * row
+        self._room(end)
+        head = _MESSAGE_HEAD.size
+        stamp = times.astype("<u8").reshape(k, 1).view(np.uint8)
+        dst = np.frombuffer(self._buf, np.uint8, count=k * row, offset=pos).reshape(k, row)
+        try:
+            for c, col, at in zip(channel_ids, columns, starts):
+                size = col.shape[1]
+                dst[:, at : at + head] = np.frombuffer(
+                    _MESSAGE_HEAD.pack(Opcode.MESSAGE, _MESSAGE_FIXED + size, c, 0, 0, 0),
+                    np.uint8,
+                )
+                dst[:, at + head - 16 : at + head - 8] = stamp  # log time
+                dst[:, at + head - 8 : at + head] = stamp  # publish time
+                dst[:, at + head : at + head + size] = col[first : first + k]
+        finally:
+            del dst  # the buffer is exported while viewed: it could not grow again
+        for c, at in zip(channel_ids, starts):
+            pairs = np.empty((k, 2), np.int64)
+            pairs[:, 0] = times
+            pairs[:, 1] = pos + at + row * np.arange(k)
+            index = self._index.get(c)
+            if index is None:
+                index = self._index[c] = []
+            index += pairs.ravel().tolist()
+            self._channel_counts[c] = self._channel_counts.get(c, 0) + k
+        lo, hi = int(times.min()), int(times.max())
+        if self._message_count:
+            self._start_time = min(self._start_time, lo)
+        else:
+            self._start_time = lo
+        self._end_time = max(self._end_time, hi)
+        if self._chunk_messages:
+            self._chunk_start = min(self._chunk_start, lo)
+            self._chunk_end = max(self._chunk_end, hi)
+        else:
+            self._chunk_start = lo
+            self._chunk_end = max(0, hi)
+        n = k * len(starts)
+        self._message_count += n
+        self._chunk_messages += n
+        self._pos = end
 
     # -- chunks and the summary ------------------------------------------------------------
     def _maybe_finish_chunk(self) -> None:

@@ -16,15 +16,20 @@ import logging
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
+
 from .bag_reader import TopicInfo
 from .bag_writer import BagWriter
-from .rig_topics import TOPICS, block_messages
+from .rig_topics import TOPICS, block_columns, block_messages, like_blocks
 from .simulator_config import SimulatorConfig
 
 log = logging.getLogger(__name__)
-#: Blocks integrated per call (:meth:`RigStream.next_blocks`): 1 s of the default stream, so the
-#: per-call cost of the model is spread over 20 blocks; the bag is the same whatever it is.
-BATCH_BLOCKS = 20
+#: Blocks integrated per call (:meth:`RigStream.next_blocks`): 5 s of the default stream, so the
+#: per-call costs of the model and of the message rows (array operations on a few rows cost
+#: what they cost on many) are spread over 100 blocks; twice that was slower (measured: the
+#: rows of a batch, 3.3 MB, then no longer stay in the core's 4 MB cache).  The bag is the same
+#: whatever it is.
+BATCH_BLOCKS = 100
 
 
 def topic_name(namespace: str, name: str) -> str:
@@ -48,6 +53,45 @@ def wire_form(data: bytes) -> bytes:
     """
     pad = -len(data) % WIRE_ALIGN
     return data + b"\0" * pad if pad else data
+
+
+def wire_rows(rows: np.ndarray) -> np.ndarray:
+    """:func:`wire_form` of every row of a ``(B, length)`` uint8 array of messages."""
+    pad = -rows.shape[1] % WIRE_ALIGN
+    return np.pad(rows, ((0, 0), (0, pad))) if pad else rows
+
+
+def _write_batch(writer: BagWriter, stream, names: dict[str, str], blocks: list) -> None:
+    """Write a batch of blocks: each run of like blocks as columns of messages, made with
+    array copies, and any other block message by message (the same bytes either way)."""
+    i = 0
+    while i < len(blocks):
+        j = i + 1
+        while j < len(blocks) and like_blocks(blocks[i], blocks[j]):
+            j += 1
+        run = blocks[i:j]
+        made = block_columns(stream, run, align=WIRE_ALIGN) if len(run) > 1 else None
+        if made is None:
+            writer.write_blocks(
+                [
+                    (
+                        [
+                            (names[key], wire_form(data))
+                            for key, data in block_messages(stream, b, align=WIRE_ALIGN)
+                        ],
+                        b.end_ns,
+                    )
+                    for b in run
+                ]
+            )
+        else:
+            keys, columns = made
+            writer.write_columns(
+                [names[k] for k in keys],
+                [wire_rows(c) for c in columns],
+                np.array([b.end_ns for b in run], np.int64),
+            )
+        i = j
 
 
 def write_bag(
@@ -94,18 +138,7 @@ def write_bag(
             blocks = stream.next_blocks(BATCH_BLOCKS, end_ns)
             if not blocks:
                 break
-            writer.write_blocks(
-                [
-                    (
-                        [
-                            (names[key], wire_form(data))
-                            for key, data in block_messages(stream, b, align=WIRE_ALIGN)
-                        ],
-                        b.end_ns,
-                    )
-                    for b in blocks
-                ]
-            )
+            _write_batch(writer, stream, names, blocks)
             error = blocks[-1].error  # only a batch's last block can carry one
             if progress is not None:
                 progress(min(1.0, stream.time_ns / end_ns))

@@ -4,17 +4,29 @@ One table, :data:`TOPICS`, names every topic the rig publishes per block, with i
 and the QoS the publisher offers (rosbag2's ``offered_qos_profiles`` form).  The live node
 creates its publishers from it and the offline bag writer (:mod:`rotor_sim.rig_bag`) its
 channels, and both send the bytes :func:`block_messages` makes: a recording of the live rig
-and an offline one carry the same messages.
+and an offline one carry the same messages (:func:`block_columns` makes those of many like
+blocks at once, for the offline writer).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
 
 from .bag_writer import qos_dict
-from .blocks import FRAMES, serialize, serialize_clock, serialize_shaft
+from .blocks import (
+    FRAMES,
+    clock_rows,
+    serialize,
+    serialize_clock,
+    serialize_rows,
+    serialize_shaft,
+    shaft_rows,
+)
 from .stream import RigBlock, RigStream
-from .truth_cdr import events_message, truth_message
+from .truth_cdr import events_message, truth_message, truth_rows
 
 
 @dataclass(frozen=True)
@@ -88,3 +100,68 @@ def block_messages(
                 )
             )
     return out
+
+
+def block_columns(
+    stream: RigStream, blocks: Sequence[RigBlock], align: int = 1
+) -> tuple[list[str], list[np.ndarray]] | None:
+    """:func:`block_messages` of like blocks at once: ``(keys, columns)``, where
+    ``columns[k][i]`` (a uint8 row) is block ``i``'s message on ``keys[k]``, the same bytes.
+
+    Like blocks (:func:`like_blocks`) have the same messages in the same layout.  None when
+    their truth messages differ in layout after all; then make them one by one.
+    """
+    first = blocks[0]
+    stamps = np.array([b.last_ns for b in blocks], np.int64)
+    keys, columns = [], []
+    for plane in first.planes:
+        keys.append(plane)
+        columns.append(
+            serialize_rows(
+                [b.planes[plane].points for b in blocks],
+                np.array([b.planes[plane].stamp_ns for b in blocks], np.int64),
+                FRAMES[plane],
+                align,
+            )
+        )
+    keys.append("shaft")
+    angles = np.array([b.theta for b in blocks])
+    columns.append(shaft_rows(stamps, angles, np.array([b.omega for b in blocks])))
+    keys.append("clock")
+    columns.append(clock_rows(np.array([b.end_ns for b in blocks], np.int64)))
+    if first.truth is not None:
+        name = stream.scenario.name if stream.scenario is not None else ""
+        runner = stream.runner
+        ends = {} if runner is None else {e.name: runner.end_time(e) for e in first.active}
+        rows = truth_rows(
+            stamps,
+            [b.truth for b in blocks],
+            name,
+            first.active,
+            ends,
+            stream.stream_time(0.0),
+            TRUTH_HARDWARE_ID,
+        )
+        if rows is None:
+            return None
+        keys.append("truth")
+        columns.append(rows)
+    return keys, columns
+
+
+def like_blocks(a: RigBlock, b: RigBlock) -> bool:
+    """``a`` and ``b`` have the same messages in the same layout (:func:`block_columns`): the
+    same planes of whole, pre-built rows of one size, no event edge or error, the same events
+    active, truth in both or neither."""
+    if b.edges or b.error is not None or b.planes.keys() != a.planes.keys():
+        return False
+    for plane, pb in b.planes.items():
+        pa = a.planes[plane]
+        if pb.points is None or pa.points is None or len(pb) != len(pa):
+            return False
+    if (a.truth is None) != (b.truth is None) or b.active != a.active:
+        return False
+    return a.truth is None or (
+        a.truth.regime == b.truth.regime
+        and (a.truth.contact_force > 0) == (b.truth.contact_force > 0)
+    )

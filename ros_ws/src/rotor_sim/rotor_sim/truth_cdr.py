@@ -31,7 +31,7 @@ import numpy as np
 from numba import njit
 
 from . import numtext
-from .blocks import ns_to_stamp
+from .blocks import ns_to_stamp, stamp_rows
 from .msgencode import CDR_LE, Status, diagnostic_array
 from .scenario import Event
 from .truth import PLANE_FIELDS, PLANES, Truth
@@ -117,6 +117,53 @@ def truth_message(
     ``ends`` maps event names to their end times (model s, None when open); ``offset`` turns
     model times into stream times (s).
     """
+    laid_out, slots = _template_of(truth, scenario, active, ends, offset, hardware_id)
+    buf = laid_out.copy()
+    numtext.format_into(buf, slots, _fixed_width(_numbers(truth)))
+    sec, nsec = ns_to_stamp(stamp_ns)
+    return _STAMPED.pack(CDR_LE, sec, nsec) + buf.tobytes()
+
+
+def truth_rows(
+    stamps_ns: np.ndarray,
+    truths: Sequence[Truth],
+    scenario: str,
+    active: Sequence[Event],
+    ends: dict[str, float | None],
+    offset: float,
+    hardware_id: str,
+) -> np.ndarray | None:
+    """:func:`truth_message` of consecutive blocks with the same events, as ``(B, length)``
+    uint8 rows (the same bytes); None when their messages differ in layout (the regime or the
+    contact state changes among them), so that the caller makes them one by one."""
+    first = truths[0]
+    contact = first.contact_force > 0
+    if any(t.regime != first.regime or (t.contact_force > 0) != contact for t in truths):
+        return None
+    laid_out, slots = _template_of(first, scenario, active, ends, offset, hardware_id)
+    b = len(truths)
+    rows = np.empty((b, _STAMPED.size + laid_out.size), np.uint8)
+    rows[:, :4] = np.frombuffer(CDR_LE, np.uint8)
+    rows[:, 4 : _STAMPED.size] = stamp_rows(stamps_ns)
+    rows[:, _STAMPED.size :] = laid_out
+    numbers = np.empty((b, 4 + first.values.size))
+    for i, t in enumerate(truths):
+        numbers[i] = _numbers(t)
+    at = np.arange(b)[:, None] * rows.shape[1] + _STAMPED.size + slots[None, :]
+    numtext.format_into(rows.reshape(-1), at.ravel(), _fixed_width(numbers.reshape(-1)))
+    return rows
+
+
+def _numbers(truth: Truth) -> np.ndarray:
+    """The numbers of a block's truth message, in the order of its template's slots."""
+    numbers = np.empty(4 + truth.values.size)
+    numbers[:4] = (truth.speed, truth.eccentricity, truth.attitude, truth.contact_force)
+    numbers[4:] = truth.values.ravel()
+    return numbers
+
+
+def _template_of(truth, scenario, active, ends, offset, hardware_id):
+    """The (cached) template of ``truth``'s message: laid-out bytes and number slots."""
     key = (
         truth.regime,
         scenario,
@@ -135,14 +182,7 @@ def truth_message(
         template = _TEMPLATES[key] = _truth_template(
             truth.regime, scenario, active, ends, offset, hardware_id, truth.contact_force > 0
         )
-    numbers = np.empty(4 + truth.values.size)
-    numbers[:4] = (truth.speed, truth.eccentricity, truth.attitude, truth.contact_force)
-    numbers[4:] = truth.values.ravel()
-    laid_out, slots = template
-    buf = laid_out.copy()
-    numtext.format_into(buf, slots, _fixed_width(numbers))
-    sec, nsec = ns_to_stamp(stamp_ns)
-    return _STAMPED.pack(CDR_LE, sec, nsec) + buf.tobytes()
+    return template
 
 
 def _truth_template(
