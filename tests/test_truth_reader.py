@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 
 from rotor_sim.bag_reader import BagReader
-from rotor_sim.msgdecode import MessageDecoder, read_diagnostic_array
+from rotor_sim.msgdecode import MessageDecoder, read_diagnostic_array, read_status_message
 from rotor_sim.msgencode import diagnostic_array
 from rotor_sim.rig_bag import write_bag
 from rotor_sim.scenario import load
@@ -56,3 +56,31 @@ def test_declines_damaged_bytes():
     bad = bytearray(data)
     bad[16] = 0xFF  # the frame id loses its terminating NUL
     assert read_diagnostic_array(bytes(bad)) is None
+
+
+def test_status_message_reads_one_status_of_the_generic_decode(tmp_path):
+    # labels read only each truth message's regime status (msgdecode.read_status_message):
+    # it must be the message of the first status of that name in the generic decode
+    sc = dataclasses.replace(load("blade_loss"), duration=12.0)
+    cfg = SimulatorConfig.from_flat(sc.case, sc.bearing, scenario_values(sc), None, sc)
+    path, _ = write_bag(cfg, tmp_path / "bag", compression="none")
+    dec = MessageDecoder()
+    for m in BagReader(path).messages(["/truth", "/truth/events"]):
+        stamp, statuses = dec.decode_diagnostic_array(m.data, m.schema)
+        for name in {s["name"] for s in statuses} | {"truth: regime", "absent"}:
+            want = next((s["message"] for s in statuses if s["name"] == name), None)
+            assert read_status_message(m.data, name) == (stamp, want)
+    # a named status after others (their values stepped over), twice: the first one
+    data = diagnostic_array(
+        7,
+        [
+            (0, "a", "x", "h", [("k", "v"), ("k2", "v2")]),
+            (1, "b", "one", "", []),
+            (2, "b", "two", "", []),
+        ],
+    )
+    assert read_status_message(data, "b") == (7, "one")
+    assert read_status_message(data, "c") == (7, None)
+    for cut in range(len(data) - 1):  # damaged: declined, or not the intact answer
+        got = read_status_message(data[:cut], "b")
+        assert got is None or got != (7, "one") or cut > data.rindex(b"one")

@@ -24,6 +24,7 @@ from pathlib import Path
 from .bag_reader import BagReader, topics_of
 from .errors import RotorSimError
 from .msgdecode import MessageDecoder
+from .truth_cdr import REGIME_STATUS
 
 TRUTH_TYPE = "diagnostic_msgs/msg/DiagnosticArray"
 COLUMNS = ("start_s", "end_s", "label", "source", "name")
@@ -68,14 +69,15 @@ def read_labels(path: str | Path) -> list[Interval]:
     out: list[Interval] = []
     last = 0.0
     for m in BagReader(path).messages(truth + events):
-        stamp_ns, statuses = dec.diagnostic_array(m.data, m.schema)
-        stamp = stamp_ns * 1e-9
         if m.topic in truth:
-            for s in statuses:
-                if s["name"] == "truth: regime":
-                    regimes.append((stamp, s["message"]))
+            stamp_ns, regime = dec.status_message(m.data, m.schema, REGIME_STATUS)
+            stamp = stamp_ns * 1e-9
+            if regime is not None:
+                regimes.append((stamp, regime))
             last = max(last, stamp)
             continue
+        stamp_ns, statuses = dec.diagnostic_array(m.data, m.schema)
+        stamp = stamp_ns * 1e-9
         for s in statuses:
             name = s["name"]
             vals = s["values"]

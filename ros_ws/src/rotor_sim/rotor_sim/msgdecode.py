@@ -143,6 +143,19 @@ class MessageDecoder:
         direct = read_diagnostic_array(data)
         return direct if direct is not None else self.decode_diagnostic_array(data, schema)
 
+    def status_message(self, data: bytes, schema: str, name: str) -> tuple[int, str | None]:
+        """``(header.stamp in ns, message of the first status called name)`` of a serialized
+        ``DiagnosticArray`` (None: no such status), without decoding the rest.
+
+        Read directly (:func:`read_status_message`) or, what that declines, from
+        :meth:`decode_diagnostic_array`.
+        """
+        direct = read_status_message(data, name)
+        if direct is not None:
+            return direct
+        stamp, statuses = self.decode_diagnostic_array(data, schema)
+        return stamp, next((s["message"] for s in statuses if s["name"] == name), None)
+
     def decode_diagnostic_array(self, data: bytes, schema: str = "") -> tuple[int, list[dict]]:
         """:meth:`diagnostic_array` by the generic decoder and ``schema`` (raises its errors)."""
         m = self.decode("diagnostic_msgs/msg/DiagnosticArray", data, schema)
@@ -284,6 +297,58 @@ def _read_string(view: memoryview, off: int, end: int) -> tuple[str, int]:
     if off + n > end:
         raise IndexError("string beyond the message")
     return (str(view[off : off + n - 1], "utf-8") if n > 1 else ""), off + n
+
+
+def read_status_message(data: bytes, name: str) -> tuple[int, str | None] | None:
+    """:meth:`MessageDecoder.status_message` read directly; None where
+    :func:`read_diagnostic_array` would decline.
+
+    The statuses before the one called ``name`` are stepped over, and nothing after its
+    message is read: a truth message's regime (its first status) costs a few string reads,
+    not the 76 of its values, which reading a corpus item's labels back would spend on every
+    block.
+    """
+    if len(data) < 12 or data[:4] != b"\x00\x01\x00\x00":
+        return None
+    end = len(data)
+    try:
+        sec, nsec = _STAMP(data, 4)
+        off = _skip_string(data, 12, end)  # frame_id
+        off += -(off - 4) & 3
+        count = _U32(data, off)[0]
+        off += 4
+        for _ in range(count):
+            start = off + 1  # after the level
+            off = _skip_string(data, start, end)
+            n = _U32(data, start + (-(start - 4) & 3))[0]
+            if data[off - n : off - 1] == name.encode():
+                at = off + (-(off - 4) & 3)
+                n = _U32(data, at)[0]
+                if n == 0 or at + 3 + n >= end or data[at + 3 + n] != 0:
+                    return None
+                return sec * 1_000_000_000 + nsec, data[at + 4 : at + 3 + n].decode()
+            off = _skip_string(data, off, end)  # message
+            off = _skip_string(data, off, end)  # hardware_id
+            off += -(off - 4) & 3
+            nv = _U32(data, off)[0]
+            off += 4
+            if nv > end:
+                return None
+            for _ in range(2 * nv):  # key, value
+                off = _skip_string(data, off, end)
+    except (ValueError, IndexError, struct.error, UnicodeDecodeError):
+        return None
+    return sec * 1_000_000_000 + nsec, None
+
+
+def _skip_string(data: bytes, off: int, end: int) -> int:
+    """The offset after the CDR string at ``off`` (alignment counted from 4, as the reader's)."""
+    off += -(off - 4) & 3
+    n = _U32(data, off)[0]
+    stop = off + 3 + n
+    if n == 0 or stop >= end or data[stop] != 0:
+        raise ValueError("bad string")
+    return stop + 1
 
 
 def read_diagnostic_array(data: bytes) -> tuple[int, list[dict]] | None:

@@ -83,6 +83,8 @@ _TEMPLATES: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 #: The encapsulation header and header.stamp (int32 s, uint32 ns) in front of a template.
 _STAMPED = struct.Struct("<4siI")
 _MAX_TEMPLATES = 256
+#: The name of a truth message's first status, whose message is the regime.
+REGIME_STATUS = "truth: regime"
 
 
 @njit(cache=True)
@@ -201,7 +203,7 @@ def _truth_template(
     ]
     for plane in PLANES:
         values += [(k, _SLOT) for k in PLANE_KEYS[plane]]
-    statuses: list[Status] = [(REGIME_LEVEL[regime], "truth: regime", regime, hardware_id, values)]
+    statuses: list[Status] = [(REGIME_LEVEL[regime], REGIME_STATUS, regime, hardware_id, values)]
     for e in active:
         statuses.append(
             (
