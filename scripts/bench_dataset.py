@@ -9,13 +9,14 @@
    per core.
 2. One corpus item as a worker makes it (``dataset.make_item``: the bag, then its labels read
    back, message counts and SHA-256), x real time.
-3. A corpus of --items healthy items of --item-seconds each (default 16 x 45 s: 12 simulated
-   minutes, items of the baseline corpus's mean length) on a Dask ``LocalCluster`` of one
-   worker and of two (processes, one thread each), in --rounds paired rounds: wall times and
-   the median speed-up.  The machine's other load is printed; on a shared machine the speed-up
-   is bounded by the cores actually free.
+3. A corpus of --items healthy items of --item-seconds each (default 48 x 45 s: 36 simulated
+   minutes, items of the baseline corpus's mean length; the last item's tail, when one worker
+   already idles, is then a few per cent of the run as in a real corpus of hundreds, not a
+   sixth of it) on a Dask ``LocalCluster`` of one worker and of two (processes, one thread
+   each), in --rounds paired rounds: wall times and the median speed-up.  The machine's other
+   load is printed; on a shared machine the speed-up is bounded by the cores actually free.
 
-    python scripts/bench_dataset.py [--repeats 5] [--items 16] [--item-seconds 45] [--rounds 3]
+    python scripts/bench_dataset.py [--repeats 5] [--items 48] [--item-seconds 45] [--rounds 3]
                                     [--json FILE]
 """
 
@@ -190,7 +191,7 @@ def scaling(items: int, seconds: float, rounds: int) -> dict:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=5)
-    ap.add_argument("--items", type=int, default=16)
+    ap.add_argument("--items", type=int, default=48)
     ap.add_argument("--item-seconds", type=float, default=45.0)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--json", help="write the figures here too")
