@@ -33,8 +33,8 @@ import time
 from pathlib import Path
 
 from rotor_sim import dataset
-from rotor_sim.rig_bag import BATCH_BLOCKS, wire_form, write_bag
-from rotor_sim.rig_topics import block_messages
+from rotor_sim.rig_bag import BATCH_BLOCKS, WIRE_ALIGN, wire_form, wire_rows, write_bag
+from rotor_sim.rig_topics import block_columns, block_messages, like_runs
 from rotor_sim.scenario import load, parse
 from rotor_sim.simulator_config import SimulatorConfig, scenario_values
 
@@ -71,10 +71,16 @@ def stream_only(cfg: SimulatorConfig, messages: bool) -> None:
         blocks = s.next_blocks(BATCH_BLOCKS, end)
         if not blocks:
             break
-        if messages:
-            for b in blocks:
-                for _, data in block_messages(s, b):
-                    wire_form(data)
+        if messages:  # as rig_bag makes them: runs of like blocks as rows, others one by one
+            for run in like_runs(blocks):
+                made = block_columns(s, run, align=WIRE_ALIGN) if len(run) > 1 else None
+                if made is not None:
+                    for c in made[1]:
+                        wire_rows(c)
+                    continue
+                for b in run:
+                    for _, data in block_messages(s, b, align=WIRE_ALIGN):
+                        wire_form(data)
 
 
 def bag_once(cfg: SimulatorConfig, compression: str):

@@ -121,20 +121,16 @@ def test_batch_messages_are_the_single_block_messages(name, sc):
         blocks = s.next_blocks(20, end)
         if not blocks:
             break
-        i = 0
-        while i < len(blocks):
-            j = i + 1
-            while j < len(blocks) and rig_topics.like_blocks(blocks[i], blocks[j]):
-                j += 1
-            made = rig_topics.block_columns(s, blocks[i:j], align=4) if j - i > 1 else None
+        assert [b for run in rig_topics.like_runs(blocks) for b in run] == blocks
+        for run in rig_topics.like_runs(blocks):
+            made = rig_topics.block_columns(s, run, align=4) if len(run) > 1 else None
             if made is not None:
                 runs += 1
                 keys, columns = made
-                for k, b in enumerate(blocks[i:j]):
+                for k, b in enumerate(run):
                     want = rig_topics.block_messages(s, b, align=4)
                     assert [key for key, _ in want] == keys
                     assert [c[k].tobytes() for c in columns] == [data for _, data in want]
-            i = j
     if name in ("healthy_noisy", "fouling", "crack"):
         assert runs > 0  # the batch path was taken
 
@@ -149,7 +145,7 @@ def test_offline_bag_is_the_same_without_the_batch_path(name, tmp_path, monkeypa
     cfg = config(dataclasses.replace(sc, duration=min(sc.duration, 12.0)))
     columns, messages = tmp_path / "columns" / "bag", tmp_path / "messages" / "bag"
     rig_bag.write_bag(cfg, columns, compression="none", chunk_size=300_000)
-    monkeypatch.setattr(rig_bag, "like_blocks", lambda a, b: False)
+    monkeypatch.setattr(rig_bag, "like_runs", lambda blocks: ([b] for b in blocks))
     rig_bag.write_bag(cfg, messages, compression="none", chunk_size=300_000)
     files = sorted(p.name for p in messages.iterdir())
     assert files == sorted(p.name for p in columns.iterdir()) and len(files) == 2

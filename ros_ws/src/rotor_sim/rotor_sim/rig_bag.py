@@ -20,7 +20,7 @@ import numpy as np
 
 from .bag_reader import TopicInfo
 from .bag_writer import BagWriter
-from .rig_topics import TOPICS, block_columns, block_messages, like_blocks
+from .rig_topics import TOPICS, block_columns, block_messages, like_runs
 from .simulator_config import SimulatorConfig
 
 log = logging.getLogger(__name__)
@@ -64,12 +64,7 @@ def wire_rows(rows: np.ndarray) -> np.ndarray:
 def _write_batch(writer: BagWriter, stream, names: dict[str, str], blocks: list) -> None:
     """Write a batch of blocks: each run of like blocks as columns of messages, made with
     array copies, and any other block message by message (the same bytes either way)."""
-    i = 0
-    while i < len(blocks):
-        j = i + 1
-        while j < len(blocks) and like_blocks(blocks[i], blocks[j]):
-            j += 1
-        run = blocks[i:j]
+    for run in like_runs(blocks):
         made = block_columns(stream, run, align=WIRE_ALIGN) if len(run) > 1 else None
         if made is None:
             writer.write_blocks(
@@ -91,7 +86,6 @@ def _write_batch(writer: BagWriter, stream, names: dict[str, str], blocks: list)
                 [wire_rows(c) for c in columns],
                 np.array([b.end_ns for b in run], np.int64),
             )
-        i = j
 
 
 def write_bag(

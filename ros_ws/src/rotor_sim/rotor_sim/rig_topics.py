@@ -11,7 +11,7 @@ blocks at once, for the offline writer).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Iterator, Sequence
 
 import numpy as np
 
@@ -165,3 +165,14 @@ def like_blocks(a: RigBlock, b: RigBlock) -> bool:
         a.truth.regime == b.truth.regime
         and (a.truth.contact_force > 0) == (b.truth.contact_force > 0)
     )
+
+
+def like_runs(blocks: Sequence[RigBlock]) -> Iterator[Sequence[RigBlock]]:
+    """``blocks`` cut into runs of consecutive like blocks (:func:`like_blocks` of the first)."""
+    i = 0
+    while i < len(blocks):
+        j = i + 1
+        while j < len(blocks) and like_blocks(blocks[i], blocks[j]):
+            j += 1
+        yield blocks[i:j]
+        i = j
