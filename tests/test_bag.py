@@ -302,3 +302,33 @@ def test_write_columns_is_write_for_each(tmp_path, max_file_size):
     assert out["columns_meta"] == out["each_meta"]
     if max_file_size:
         assert len(out["each"]) > 1
+
+
+@pytest.mark.parametrize(
+    "compression,chunk_size,max_file_size",
+    [("none", 1 << 20, 0), ("zstd", 30_000, 0), ("lz4", 20_000, 150_000)],
+)
+def test_indexed_messages_are_the_streamed_ones(tmp_path, compression, chunk_size, max_file_size):
+    """BagReader.indexed_messages (through summaries and message indexes) yields what streaming
+    every record yields for those topics, in the same order; an unfinished file (no summary)
+    is streamed."""
+    path = tmp_path / "b"
+    write_bag(
+        path, n=120, compression=compression, chunk_size=chunk_size, max_file_size=max_file_size
+    )
+    if max_file_size:
+        assert len(list(path.glob("*.mcap"))) > 1
+    from rotor_sim.bag_reader import _indexed_file
+
+    for topics in (["/diagnostics"], ["/rig/probes/disc"], ["/diagnostics", "/rig/probes/disc"]):
+        want = list(bag.BagReader(path).messages(topics))
+        got = list(bag.BagReader(path).indexed_messages(topics))
+        assert got == want and len(want) > 0
+        # intact files are read through their indexes, not streamed
+        assert all(_indexed_file(f, set(topics)) is not None for f in path.glob("*.mcap"))
+    # cut the last file short: no footer, no summary -- streamed, the readable part
+    last = sorted(path.glob("*.mcap"))[-1]
+    last.write_bytes(last.read_bytes()[: last.stat().st_size * 2 // 3])
+    want = list(bag.BagReader(path).messages(["/diagnostics", "/rig/probes/disc"]))
+    got = list(bag.BagReader(path).indexed_messages(["/diagnostics", "/rig/probes/disc"]))
+    assert got == want and len(want) > 0

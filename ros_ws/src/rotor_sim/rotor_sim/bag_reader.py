@@ -23,12 +23,13 @@ from __future__ import annotations
 
 import logging
 import os
-import zlib
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator, Sequence
 
 import yaml
+from mcap.opcode import Opcode
 from mcap.records import (
     Channel,
     Chunk,
@@ -41,6 +42,7 @@ from mcap.records import (
 from mcap.stream_reader import StreamReader, breakup_chunk
 
 from .errors import RotorSimError
+from .mcap_writer import crc32
 
 log = logging.getLogger(__name__)
 
@@ -243,25 +245,27 @@ def bag_files(path: str | os.PathLike[str]) -> list[Path]:
 
 # -- one file ---------------------------------------------------------------------------------
 def _decompress(chunk: Chunk) -> bytes:
-    if chunk.compression == "zstd":
+    return _records_of(
+        chunk.compression, chunk.data, chunk.uncompressed_size, chunk.uncompressed_crc
+    )
+
+
+def _records_of(compression: str, data, size: int, crc: int):
+    """A chunk's records from its stored ``data``, checked against its ``size`` and ``crc``
+    (0: none); uncompressed, ``data`` itself (no copy)."""
+    if compression == "zstd":
         import zstandard
 
-        data = zstandard.ZstdDecompressor().decompress(
-            chunk.data, max_output_size=max(chunk.uncompressed_size, 1)
-        )
-    elif chunk.compression == "lz4":
+        data = zstandard.ZstdDecompressor().decompress(data, max_output_size=max(size, 1))
+    elif compression == "lz4":
         import lz4.frame
 
-        data = lz4.frame.decompress(chunk.data)
-    elif chunk.compression == "":
-        data = bytes(chunk.data)
-    else:
-        raise BagError(f"unknown chunk compression {chunk.compression!r}")
-    if len(data) != chunk.uncompressed_size:
-        raise BagError(
-            f"chunk decompresses to {len(data)} bytes, its header says {chunk.uncompressed_size}"
-        )
-    if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
+        data = lz4.frame.decompress(data)
+    elif compression != "":
+        raise BagError(f"unknown chunk compression {compression!r}")
+    if len(data) != size:
+        raise BagError(f"chunk decompresses to {len(data)} bytes, its header says {size}")
+    if crc and crc32(data) != crc:
         raise BagError("chunk CRC mismatch (damaged data)")
     return data
 
@@ -452,11 +456,104 @@ class BagReader:
         if not any(f.mcap for f in self.integrity.files):
             raise BagError(f"{self.path}: not a bag: " + "; ".join(self.integrity.all_problems()))
 
+    def indexed_messages(self, topics: Sequence[str]) -> Iterator[BagMessage]:
+        """The messages of ``topics``, file by file as written, found through each file's
+        summary and message indexes: the chunks without them are not read, and the other
+        topics' records in a chunk are not parsed (a corpus item's truth among its probe
+        blocks).  A file without a usable summary or index is streamed (:meth:`messages`).
+        :attr:`integrity` is not filled: read a bag this way once it is known to be intact.
+        """
+        wanted = set(topics)
+        for f in self.files:
+            found = _indexed_file(f, wanted)
+            if found is None:
+                found = read_file(f, FileIntegrity(f), wanted)
+            yield from found
+
     def check(self) -> Integrity:
         """Read everything once (discarding it) and return the integrity report."""
         for _ in self.messages():
             pass
         return self.integrity
+
+
+def _indexed_file(path: Path, topics: set[str]) -> list[BagMessage] | None:
+    """:meth:`BagReader.indexed_messages` of one file; None when its summary or an index it
+    needs is missing or does not hold together (the caller then streams the file)."""
+    from mcap.reader import make_reader
+
+    out: list[BagMessage] = []
+    try:
+        with open(path, "rb") as fh:
+            summary = make_reader(fh).get_summary()
+            if summary is None or not summary.chunk_indexes:
+                return None
+            channels = {cid: ch for cid, ch in summary.channels.items() if ch.topic in topics}
+            if not channels:
+                return out
+            qos_of = {
+                cid: tuple(parse_qos(ch.metadata.get("offered_qos_profiles", "")))
+                for cid, ch in channels.items()
+            }
+            for ci in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
+                ids = [c for c in ci.message_index_offsets if c in channels]
+                if not ids:
+                    continue
+                fh.seek(ci.chunk_start_offset)
+                raw = memoryview(fh.read(ci.chunk_length))
+                if len(raw) != ci.chunk_length or raw[0] != Opcode.CHUNK:
+                    return None
+                # the Chunk record read in place: times, sizes, CRC, compression, records
+                _, _, size, crc, n = _CHUNK_HEAD.unpack_from(raw, 9)
+                at = 9 + _CHUNK_HEAD.size
+                compression = bytes(raw[at : at + n]).decode()
+                (stored,) = struct.unpack_from("<Q", raw, at + n)
+                at += n + 8
+                data = _records_of(compression, raw[at : at + stored], size, crc)
+                offsets = []
+                for c in ids:
+                    fh.seek(ci.message_index_offsets[c])
+                    head = fh.read(15)
+                    if len(head) != 15 or head[0] != Opcode.MESSAGE_INDEX:
+                        return None
+                    _, _, channel_id, size = _INDEX_HEAD.unpack(head)
+                    pairs = fh.read(size)
+                    if channel_id != c or len(pairs) != size or size % 16:
+                        return None
+                    offsets += struct.unpack(f"<{size // 8}Q", pairs)[1::2]
+                for off in sorted(offsets):
+                    op, length, c, seq, log_time, publish_time = _MESSAGE_HEAD.unpack_from(
+                        data, off
+                    )
+                    end = off + 9 + length
+                    if op != Opcode.MESSAGE or c not in channels or end > len(data):
+                        return None
+                    ch = channels[c]
+                    sc = summary.schemas.get(ch.schema_id)
+                    out.append(
+                        BagMessage(
+                            ch.topic,
+                            sc.name if sc else "",
+                            log_time,
+                            publish_time,
+                            bytes(data[off + _MESSAGE_HEAD.size : end]),
+                            qos_of[c],
+                            seq,
+                            sc.data.decode("utf-8", "replace") if sc else "",
+                        )
+                    )
+    except Exception:  # noqa: BLE001 - any inconsistency: stream the file instead
+        return None
+    return out
+
+
+#: A Message record's head (opcode, length, channel, sequence, log time, publish time) and a
+#: MessageIndex record's (opcode, length, channel, length of its pairs).
+_MESSAGE_HEAD = struct.Struct("<BQHIQQ")
+_INDEX_HEAD = struct.Struct("<BQHI")
+#: A Chunk record after its opcode and length: start and end time, uncompressed size and CRC,
+#: the compression name's length (the name, then the records' length, follow).
+_CHUNK_HEAD = struct.Struct("<QQQII")
 
 
 def iter_messages(

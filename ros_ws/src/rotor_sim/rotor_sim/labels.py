@@ -68,7 +68,9 @@ def read_labels(path: str | Path) -> list[Interval]:
     opened: dict[str, tuple[float, str]] = {}
     out: list[Interval] = []
     last = 0.0
-    for m in BagReader(path).messages(truth + events):
+    # the bag is read for its truth alone, through the files' indexes (an intact bag's probe
+    # blocks are not parsed; a damaged file is streamed)
+    for m in BagReader(path).indexed_messages(truth + events):
         if m.topic in truth:
             stamp_ns, regime = dec.status_message(m.data, m.schema, REGIME_STATUS)
             stamp = stamp_ns * 1e-9

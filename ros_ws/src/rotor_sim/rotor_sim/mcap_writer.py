@@ -39,9 +39,9 @@ from mcap.writer import MCAP0_MAGIC
 from .errors import RotorSimError
 
 try:  # ISA-L's CRC-32: the same checksum as zlib's, about 25 times as fast (pinned, optional)
-    from isal.isal_zlib import crc32 as _crc32
+    from isal.isal_zlib import crc32
 except ImportError:  # pragma: no cover - a user's environment without it
-    _crc32 = zlib.crc32
+    crc32 = zlib.crc32
 
 #: Chunk compressions by their MCAP name ("" = none).
 COMPRESSORS = {"zstd": zstandard.compress, "lz4": lz4.frame.compress, "": None}
@@ -323,7 +323,7 @@ class McapWriter:
                     self._chunk_start,
                     self._chunk_end,
                     len(data),
-                    _crc32(data),
+                    crc32(data),
                     len(name),
                 )
                 + name
