@@ -21,6 +21,7 @@ import pytest
 import yaml
 from mcap.reader import make_reader
 
+import rotor_sim
 from rotor_sim import dataset, scenario
 from rotor_sim.cli import main
 from rotor_sim.labels import read_labels
@@ -369,3 +370,32 @@ def test_item_reaching_the_wall_stops_the_corpus_incomplete(tmp_path, capsys):
     doc = json.loads((out / "manifest.json").read_text())
     assert doc["complete"] is False and doc["items"] == []
     assert list((out / "items").iterdir()) == [] and not (out / ".partial").exists()
+
+
+def test_a_corpus_of_another_version_is_refused(spec_file, reference, tmp_path):
+    # items of two rotor_sim versions differ in their last bits: a corpus is finished by the
+    # version that began it (the manifest names it), never mixed
+    out = tmp_path / "old"
+    shutil.copytree(reference, out)
+    doc = json.loads((out / "manifest.json").read_text())
+    assert doc["rotor_sim"] == rotor_sim.__version__
+    for version in ("0.0.1", None):
+        if version is None:
+            del doc["rotor_sim"]  # a manifest from before versions were recorded
+        else:
+            doc["rotor_sim"] = version
+        doc["complete"] = False
+        (out / "manifest.json").write_text(json.dumps(doc, indent=1) + "\n")
+        before = tree(out)
+        with pytest.raises(dataset.DatasetError, match="begun by rotor_sim"):
+            dataset.generate(dataset.load_spec(spec_file), out, jobs=1)
+        assert tree(out) == before  # nothing written
+
+
+def test_an_item_from_a_worker_of_another_version_stops_the_run(spec_file, tmp_path, monkeypatch):
+    monkeypatch.setattr(dataset, "__version__", "9.9.9")  # this client; the worker is the real one
+    with pytest.raises(dataset.DatasetError, match="install the same version on every worker"):
+        dataset.generate(dataset.load_spec(spec_file), tmp_path / "mixed", jobs=1)
+    doc = json.loads((tmp_path / "mixed" / "manifest.json").read_text())
+    assert doc["items"] == [] and doc["complete"] is False
+    assert not (tmp_path / "mixed" / ".partial").exists()

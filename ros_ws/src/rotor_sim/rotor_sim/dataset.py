@@ -56,6 +56,7 @@ from typing import Any, Callable, Iterator, Mapping
 import numpy as np
 import yaml
 
+from . import __version__
 from .bag_reader import BagError, BagReader
 from .bag_writer import COMPRESSION
 from .cases import table_path
@@ -476,6 +477,7 @@ class ItemResult:
     files: dict[str, bytes] | None = None
     wall_s: float = 0.0
     record_index: int = -1
+    version: str = __version__  # of the rotor_sim that made it (a worker's may differ)
 
 
 def make_item(
@@ -863,6 +865,11 @@ def _generate(spec, tasks, seed, out, jobs, client, progress, start, share_disk,
         try:
             with contextlib.closing(runs):  # stops the workers' pending items on any error
                 for t, res in runs:
+                    if res.version != __version__:
+                        raise DatasetError(
+                            f"item {t.id} was made by rotor_sim {res.version} on a worker; this "
+                            f"client is {__version__}: install the same version on every worker"
+                        )
                     _install(partial, items_dir, t, res)
                     records[t.index] = res.record
                     made_s += t.duration
@@ -931,6 +938,13 @@ def _check_out(out: Path, spec: Spec, seed: int) -> dict[str, dict]:
                 f"--out {out} holds a corpus of another spec or seed; choose another directory "
                 "(nothing overwritten)"
             )
+        if old.get("rotor_sim") != __version__:
+            made_by = old.get("rotor_sim") or "an earlier version (none recorded)"
+            raise DatasetError(
+                f"--out {out} holds a corpus begun by rotor_sim {made_by}; this is "
+                f"{__version__}, whose items would differ (nothing overwritten): finish it with "
+                "that version, or make the corpus again in another directory"
+            )
         items = old.get("items")
         return (
             {i["id"]: i for i in items if isinstance(i, dict) and "id" in i}
@@ -968,6 +982,7 @@ def manifest(spec: Spec, seed: int, tasks: list[ItemTask], records: Mapping[int,
     """The ``manifest.json`` document (:data:`FORMAT`) of the records made so far."""
     return {
         "format": FORMAT,
+        "rotor_sim": __version__,  # items of two versions differ in their last bits
         "spec": spec.raw,
         "seed": seed,
         "complete": all(t.index in records for t in tasks),
