@@ -26,25 +26,38 @@ def polar_forces(eps, eps_dot, psi_dot, omega, K, R, L, p0, cavitated):
     return fr, ft
 
 
+C, R, L, MU, P0 = 3.16e-5, 0.016, 0.016, 0.034, 2e5
+K = MU * R * L * (L / C) ** 2
+
+
+def random_state(rng, eps_range, omega_range, cavitated):
+    """A random journal state and the printed polar force there, Cartesian (Eqs. 8-9).
+
+    Returns ``(eps, omega, (x, y), (vx, vy), (fx, fy))``.
+    """
+    eps = rng.uniform(*eps_range)
+    psi = rng.uniform(-math.pi, math.pi)
+    eps_dot = rng.normal(0, 50.0)
+    psi_dot = rng.normal(0, 300.0)
+    omega = rng.uniform(*omega_range)
+    e = eps * C
+    x, y = e * math.sin(psi), -e * math.cos(psi)  # Eq. (9)
+    # velocity from eps_dot, psi_dot: d/dt (e sin psi, -e cos psi)
+    vx = C * eps_dot * math.sin(psi) + e * psi_dot * math.cos(psi)
+    vy = -C * eps_dot * math.cos(psi) + e * psi_dot * math.sin(psi)
+    fr, ft = polar_forces(eps, eps_dot, psi_dot, omega, K, R, L, P0, cavitated)
+    f = (math.sin(psi) * fr + math.cos(psi) * ft, -math.cos(psi) * fr + math.sin(psi) * ft)  # (8)
+    return eps, omega, (x, y), (vx, vy), f
+
+
 @pytest.mark.parametrize("cavitated", [False, True])
 def test_cartesian_force_equals_polar_equations(cavitated):
     rng = np.random.default_rng(1)
-    c, R, L, mu, p0 = 3.16e-5, 0.016, 0.016, 0.034, 2e5
-    K = mu * R * L * (L / c) ** 2
+    c, p0 = C, P0
     for _ in range(200):
-        eps = rng.uniform(0.01, 0.97)
-        psi = rng.uniform(-math.pi, math.pi)
-        eps_dot = rng.normal(0, 50.0)
-        psi_dot = rng.normal(0, 300.0)
-        omega = rng.uniform(0, 700.0)
-        e = eps * c
-        x, y = e * math.sin(psi), -e * math.cos(psi)  # Eq. (9)
-        # velocity from eps_dot, psi_dot: d/dt (e sin psi, -e cos psi)
-        vx = c * eps_dot * math.sin(psi) + e * psi_dot * math.cos(psi)
-        vy = -c * eps_dot * math.cos(psi) + e * psi_dot * math.sin(psi)
-        fr, ft = polar_forces(eps, eps_dot, psi_dot, omega, K, R, L, p0, cavitated)
-        fx_ref = math.sin(psi) * fr + math.cos(psi) * ft  # Eq. (8)
-        fy_ref = -math.cos(psi) * fr + math.sin(psi) * ft
+        _, omega, (x, y), (vx, vy), (fx_ref, fy_ref) = random_state(
+            rng, (0.01, 0.97), (0, 700.0), cavitated
+        )
         fx, fy = model.fluid_force(
             x,
             y,
@@ -97,22 +110,12 @@ def test_integrator_journal_velocity_balances_the_polar_film_force(cavitated):
     # the 2 x 2 solve loses cond(D) ulps (cond(D) up to ~1e3 here, D from the model's affine
     # form); 1e-12 * cond(D) of the velocity's size.
     rng = np.random.default_rng(7)
-    c, R, L, mu, p0 = 3.16e-5, 0.016, 0.016, 0.034, 2e5
-    K = mu * R * L * (L / c) ** 2
+    c, p0 = C, P0
     code = model.CAVITATED if cavitated else model.UNCAVITATED
     for _ in range(300):
-        eps = rng.uniform(0.0, 0.95)
-        psi = rng.uniform(-math.pi, math.pi)
-        eps_dot = rng.normal(0, 50.0)
-        psi_dot = rng.normal(0, 300.0)
-        omega = rng.uniform(10.0, 700.0)
-        e = eps * c
-        x, y = e * math.sin(psi), -e * math.cos(psi)  # Eq. (9)
-        vx = c * eps_dot * math.sin(psi) + e * psi_dot * math.cos(psi)
-        vy = -c * eps_dot * math.cos(psi) + e * psi_dot * math.sin(psi)
-        fr, ft = polar_forces(eps, eps_dot, psi_dot, omega, K, R, L, p0, cavitated)
-        gx = math.sin(psi) * fr + math.cos(psi) * ft  # Eq. (8)
-        gy = -math.cos(psi) * fr + math.sin(psi) * ft
+        eps, omega, (x, y), (vx, vy), (gx, gy) = random_state(
+            rng, (0.0, 0.95), (10.0, 700.0), cavitated
+        )
         got_x, got_y, eps2 = model._journal_velocity(
             x, y, gx, gy, omega, code, K, K, c, 2 * R * L * p0
         )

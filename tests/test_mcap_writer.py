@@ -98,6 +98,16 @@ def test_refuses_unknown_compression_and_late_messages():
         w.add_message(1, 0, b"", 0)
 
 
+def started(stream, chunk_size: int, channels: int) -> McapWriter:
+    """An uncompressed writer with one schema and ``channels`` channels (ids 1..channels)."""
+    w = McapWriter(stream, chunk_size=chunk_size, compression="")
+    w.start("ros2", "x")
+    w.register_schema("s", "ros2msg", b"")
+    for c in range(channels):
+        w.register_channel(f"/c{c}", "cdr", 1, {})
+    return w
+
+
 @pytest.mark.parametrize("chunk_size", [1, 5000, 1 << 20])
 def test_add_messages_is_add_message_for_each(chunk_size):
     """The per-block path (several messages at one time) writes what one-by-one writes."""
@@ -111,11 +121,7 @@ def test_add_messages_is_add_message_for_each(chunk_size):
     ]
     one, many = io.BytesIO(), io.BytesIO()
     for stream, grouped in ((one, False), (many, True)):
-        w = McapWriter(stream, chunk_size=chunk_size, compression="")
-        w.start("ros2", "x")
-        w.register_schema("s", "ros2msg", b"")
-        for c in range(3):
-            w.register_channel(f"/c{c}", "cdr", 1, {})
+        w = started(stream, chunk_size, 3)
         for t, msgs in blocks:
             if grouped:
                 w.add_messages(msgs, t, t)
@@ -143,11 +149,7 @@ def test_add_columns_is_add_messages_for_each_row(chunk_size):
         batches.append((times, cols))
     one, many = io.BytesIO(), io.BytesIO()
     for stream, columnar in ((one, False), (many, True)):
-        w = McapWriter(stream, chunk_size=chunk_size, compression="")
-        w.start("ros2", "x")
-        w.register_schema("s", "ros2msg", b"")
-        for c in range(5):
-            w.register_channel(f"/c{c}", "cdr", 1, {})
+        w = started(stream, chunk_size, 5)
         w.add_messages([(5, b"first")], 4_000, 4_000)  # the chunk already holds a message
         for times, cols in batches:
             channels = [2, 1, 4, 3]

@@ -188,6 +188,27 @@ def film_coefficients(xj, yj, omega, model, coef, c, supply_force, tangential_fa
 
 
 @njit(cache=True, inline="always")
+def _projectors(xj, yj, e2):
+    """``r_hat r_hat^T`` and ``t_hat t_hat^T = I - r_hat r_hat^T`` of the journal at ``(xj, yj)``
+    (m; ``e2 = xj^2 + yj^2``, m^2), and ``1 / e2`` (1/m^2).
+
+    Computed from ``1 / e2``, without the square root of ``e2``.  At the centre the
+    direction-average of the projectors, and ``1 / e2`` taken as 0 (t_hat undefined -> 0).
+    """
+    if e2 > 0.0:
+        ie2 = 1.0 / e2
+        rr_xx = xj * xj * ie2
+        rr_xy = xj * yj * ie2
+        rr_yy = yj * yj * ie2
+    else:
+        ie2 = 0.0
+        rr_xx = 0.5
+        rr_xy = 0.0
+        rr_yy = 0.5
+    return rr_xx, rr_xy, rr_yy, 1.0 - rr_xx, -rr_xy, 1.0 - rr_yy, ie2
+
+
+@njit(cache=True, inline="always")
 def film_terms(xj, yj, omega, model, coef, coef_t, c, supply_force):
     """:func:`film_coefficients` with the tangential term's own coefficient ``coef_t`` (N s).
 
@@ -195,10 +216,8 @@ def film_terms(xj, yj, omega, model, coef, coef_t, c, supply_force):
     term; the kernel passes its packed ``P_TANGENTIAL_COEFFICIENT``, so a reading costs no
     arithmetic and with ``coef_t == coef`` the result is the printed equations'.
     """
-    # Written with as few divisions as the algebra allows: they are the longest steps of the
-    # integrator's dependency chain (one RK4 step is four of these in a row), so three
-    # reciprocals here make the whole model 10-15 % faster.  The values are the printed
-    # equations' to rounding (a few ulps), not their operations in the printed order.
+    # Written with few divisions: the values are the printed equations' to rounding (a few
+    # ulps), not their operations in the printed order.
     ic = 1.0 / c
     e2 = xj * xj + yj * yj
     eps2 = e2 * ic * ic
@@ -209,26 +228,10 @@ def film_terms(xj, yj, omega, model, coef, coef_t, c, supply_force):
     iq = 1.0 / q
     r32 = iq / sq  # q^-1.5
     e = math.sqrt(e2)
-    if e2 > 0.0:
-        ie = 1.0 / e
-        rx = xj * ie  # r_hat
-        ry = yj * ie
-        rr_xx = rx * rx
-        rr_xy = rx * ry
-        rr_yy = ry * ry
-        tx = -ry  # t_hat, r_hat turned +90 deg
-        ty = rx
-    else:
-        # Direction-average of the projectors; t_hat undefined -> 0.
-        rr_xx = 0.5
-        rr_xy = 0.0
-        rr_yy = 0.5
-        tx = 0.0
-        ty = 0.0
-    # t_hat t_hat^T = I - r_hat r_hat^T
-    tt_xx = 1.0 - rr_xx
-    tt_xy = -rr_xy
-    tt_yy = 1.0 - rr_yy
+    rr_xx, rr_xy, rr_yy, tt_xx, tt_xy, tt_yy, ie2 = _projectors(xj, yj, e2)
+    ie = e * ie2  # 1 / e (0 at the centre)
+    tx = -yj * ie  # t_hat, r_hat turned +90 deg
+    ty = xj * ie
     if model == UNCAVITATED:
         # Eq. (5): Ft = K (omega - 2 psi_dot) eps / (2 q^1.5)
         a = 0.5 * coef_t * omega * ic * r32
@@ -285,19 +288,7 @@ def _journal_velocity(xj, yj, gx, gy, omega, model, coef, coef_t, c, supply_forc
     iq = 1.0 / q
     sq = math.sqrt(q)
     qs = q * sq  # 1 / rho
-    if e2 > 0.0:
-        ie2 = 1.0 / e2
-        rr_xx = xj * xj * ie2  # r_hat r_hat^T without the square root of e2
-        rr_xy = xj * yj * ie2
-        rr_yy = yj * yj * ie2
-    else:
-        ie2 = 0.0  # direction-average of the projectors; t_hat undefined -> 0
-        rr_xx = 0.5
-        rr_xy = 0.0
-        rr_yy = 0.5
-    tt_xx = 1.0 - rr_xx
-    tt_xy = -rr_xy
-    tt_yy = 1.0 - rr_yy
+    rr_xx, rr_xy, rr_yy, tt_xx, tt_xy, tt_yy, ie2 = _projectors(xj, yj, e2)
     if model == UNCAVITATED:
         fa = 0.5 * coef_t * omega * ic  # Eq. (5) / rho
         d_rr = -coef * _PI * ic * (1.0 + 2.0 * eps2) * iq  # Eq. (4) / rho
