@@ -161,28 +161,78 @@ def test_harmonic_lines_are_those_of_the_spectrum_arrays():
             assert harmonic_lines(spec, speed) == plain(spec, speed)
 
 
-def test_moments_vectors_are_the_keyphasor_projections():
+def _projection(s: np.ndarray, order: int, phase: np.ndarray) -> complex:
+    """The Hann-weighted keyphasor projection, written out: sum w (s - mean s) e^(-i order phase)
+    over sum w, with the periodic Hann window w."""
+    k = np.arange(len(s))
+    w = 0.5 - 0.5 * np.cos(2 * np.pi * k / len(s))
+    return complex(np.sum(w * (s - s.mean()) * np.exp(-1j * order * phase)) / np.sum(w))
+
+
+def test_moments_are_the_hann_weighted_keyphasor_projections():
+    """The one-pass sums of _moments, in no fixed order, are the projections' plain formula to
+    1e-12 (rounding); the means and extremes are numpy's exactly."""
     from rotor_sim.analysis import _moments
-    from rotor_sim.spectrum import KeyphasorProjection
 
     rng = np.random.default_rng(6)
-    n = 3000
-    x, y, h, v = rng.standard_normal((4, n)) * 1e-5
-    carrier = np.exp(-1j * np.cumsum(rng.uniform(0.0, 0.2, n)))
-    z = h + 1j * v
-    mom = _moments(x + 0j, y + 0j, z, carrier, None)
-    kp = KeyphasorProjection(carrier)
-    zmean = complex(mom.mean_h, mom.mean_v)
-    want = (
-        kp.vector(x + 0j, 1, mean=mom.mean_x),
-        kp.vector(y + 0j, 1, mean=mom.mean_y),
-        kp.vector(x + 0j, 2, mean=mom.mean_x),
-        kp.vector(y + 0j, 2, mean=mom.mean_y),
-        abs(kp.vector(z, 1, real=False, mean=zmean)),
-        abs(kp.vector(z, -1, real=False, mean=zmean)),
-    )
-    got = (mom.v1x, mom.v1y, mom.v2x, mom.v2y, mom.forward_1x, mom.backward_1x)
-    assert repr(got) == repr(want) and got == want
+    for n in (8, 999, 3000, 10000):
+        # a drifting speed (a fractional number of turns) and a 1X, a 2X, an offset and noise
+        # in every signal: each vector is well above its rounding
+        phase = np.cumsum(rng.uniform(0.05, 0.15, n))
+
+        def signal():
+            (a1, a2), (b1, b2) = rng.uniform(0.5, 2.0, 2) * 1e-5, rng.uniform(0, 2 * np.pi, 2)
+            return (
+                a1 * np.cos(phase - b1)
+                + a2 * np.cos(2 * phase - b2)
+                + rng.uniform(-3e-5, 3e-5)
+                + 1e-7 * rng.standard_normal(n)
+            )
+
+        x, y, h, v = signal(), signal(), signal(), signal()
+        z, r2 = h + 1j * v, h * h + v * v
+        mom = _moments(x, y, z, np.exp(-1j * phase), r2)
+        want = {
+            "v1x": 2 * _projection(x, 1, phase),
+            "v1y": 2 * _projection(y, 1, phase),
+            "v2x": 2 * _projection(x, 2, phase),
+            "v2y": 2 * _projection(y, 2, phase),
+            "forward_1x": abs(_projection(z, 1, phase)),
+            "backward_1x": abs(_projection(z, -1, phase)),
+        }
+        for name, value in want.items():
+            assert abs(getattr(mom, name) - value) <= 1e-12 * abs(value), (n, name)
+        assert (mom.mean_x, mom.mean_y, mom.mean_h, mom.mean_v) == (
+            x.mean(),
+            y.mean(),
+            h.mean(),
+            v.mean(),
+        )
+        assert (mom.pk_pk_x, mom.pk_pk_y, mom.r2_max) == (np.ptp(x), np.ptp(y), r2.max())
+        assert np.isnan(_moments(x, y, z, np.exp(-1j * phase), None).r2_max)
+
+
+def test_moments_of_whole_turns_are_the_components():
+    """At constant speed over whole turns the Hann-weighted projections have no leakage: a real
+    A cos(m phase - b) gives A e^(-i b), an orbit r e^(i phase) + q e^(-i phase) gives forward r
+    and backward q (theory, to rounding)."""
+    from rotor_sim.analysis import _moments
+
+    n = 10000
+    phase = 2 * np.pi * 37 * np.arange(n) / n  # 37 turns
+    x = 3e-5 * np.cos(phase - 0.4) + 1e-6 * np.cos(2 * phase - 2.5) + 5e-5
+    y = 2e-5 * np.cos(phase + 1.1) + 4e-6 * np.cos(2 * phase + 0.3) - 1e-5
+    z = 2e-5 * np.exp(1j * phase) + 7e-6 * np.exp(-1j * (phase - 0.9)) + (1e-5 - 2e-5j)
+    mom = _moments(x, y, z, np.exp(-1j * phase), None)
+    for got, want in (
+        (mom.v1x, 3e-5 * np.exp(-0.4j)),
+        (mom.v2x, 1e-6 * np.exp(-2.5j)),
+        (mom.v1y, 2e-5 * np.exp(1.1j)),
+        (mom.v2y, 4e-6 * np.exp(0.3j)),
+        (mom.forward_1x, 2e-5),
+        (mom.backward_1x, 7e-6),
+    ):
+        assert abs(got - want) <= 1e-12 * abs(want)
 
 
 @pytest.mark.parametrize("sizes", [[3, 4, 5, 2, 7], [9], [12, 1, 10, 11]])

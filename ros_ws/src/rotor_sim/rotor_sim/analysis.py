@@ -294,33 +294,66 @@ def _mean(a: np.ndarray) -> float:
     return float(np.add.reduce(a) / a.shape[0])
 
 
-@njit(cache=True)
-def _extrema(x, y, r2, with_r2):
-    """``(max x, min x, max y, min y, max r2)`` in one pass (max r2 NaN unless ``with_r2``).
+# reassoc lets LLVM split each sum over vector lanes (SIMD: a third of the time of the sums in
+# sample order) and contract fuses multiply-adds: both change rounding only.  These sums have no
+# bits to keep (numpy's were BLAS dot products); the means and extremes, which do, stay numpy's.
+@njit(cache=True, fastmath={"reassoc", "contract"})
+def _projections(x, y, z, c, w):
+    """The weighted sums of the keyphasor projections of :func:`_moments`, in one pass.
 
-    Maxima and minima are exact whatever the order, so these are ``np.max`` / ``np.min``'s
-    values (the samples are finite).
+    With ``a = w c`` and ``b = w c^2`` (the Hann-weighted carriers of orders 1 and 2): ``sum(a)``,
+    ``sum(b)``, ``sum(x a)``, ``sum(y a)``, ``sum(x b)``, ``sum(y b)``, ``sum(z a)`` and
+    ``sum(conj(a) z)``, complex.  One pass over the window instead of numpy's ten (two products,
+    two sums, six dot products, each a trip through memory).
+
+    Parameters
+    ----------
+    x, y : ndarray of float
+        Probe readings, m.
+    z : ndarray of complex
+        The orbit ``h + i v``, m.
+    c : ndarray of complex
+        Carrier ``exp(-i phase)``.
+    w : ndarray of float
+        Hann window (:func:`~rotor_sim.spectrum.hann`).
     """
-    xhi = xlo = x[0]
-    yhi = ylo = y[0]
-    for i in range(1, x.size):
-        a = x[i]
-        if a > xhi:
-            xhi = a
-        elif a < xlo:
-            xlo = a
-        b = y[i]
-        if b > yhi:
-            yhi = b
-        elif b < ylo:
-            ylo = b
-    rhi = np.nan
-    if with_r2:
-        rhi = r2[0]
-        for i in range(1, r2.size):
-            if r2[i] > rhi:
-                rhi = r2[i]
-    return xhi, xlo, yhi, ylo, rhi
+    s1r = s1i = s2r = s2i = 0.0
+    x1r = x1i = y1r = y1i = x2r = x2i = y2r = y2i = 0.0
+    # the four products of the parts of z and a, summed apart: sum(z a) and sum(conj(a) z) are
+    # two combinations of the same four sums
+    ha = vb = hb = va = 0.0
+    for i in range(c.size):
+        cr, ci = c[i].real, c[i].imag
+        ar, ai = w[i] * cr, w[i] * ci
+        br, bi = ar * cr - ai * ci, ar * ci + ai * cr
+        s1r += ar
+        s1i += ai
+        s2r += br
+        s2i += bi
+        xi, yi = x[i], y[i]
+        x1r += xi * ar
+        x1i += xi * ai
+        y1r += yi * ar
+        y1i += yi * ai
+        x2r += xi * br
+        x2i += xi * bi
+        y2r += yi * br
+        y2i += yi * bi
+        h, v = z[i].real, z[i].imag
+        ha += h * ar
+        vb += v * ai
+        hb += h * ai
+        va += v * ar
+    return (
+        complex(s1r, s1i),
+        complex(s2r, s2i),
+        complex(x1r, x1i),
+        complex(y1r, y1i),
+        complex(x2r, x2i),
+        complex(y2r, y2i),
+        complex(ha - vb, hb + va),
+        complex(ha + vb, va - hb),
+    )
 
 
 def _moments(
@@ -330,9 +363,8 @@ def _moments(
 
     Parameters
     ----------
-    x, y : ndarray
-        Probe readings, m: real, or complex ``x + 0j`` (what the projections convert real
-        readings to; the rolling analyzer keeps them so, converted once per sample).
+    x, y : ndarray of float
+        Probe readings, m.
     z : ndarray of complex
         The orbit ``h + i v`` (horizontal + i vertical position), m.
     carrier : ndarray of complex
@@ -340,32 +372,30 @@ def _moments(
     r2 : ndarray or None
         ``h^2 + v^2``, m^2; None when not needed (no clearance).
     """
-    _, sw, wz = _hann(len(carrier))
-    xr, yr = x.real, y.real
-    mean_x, mean_y = _mean(xr), _mean(yr)
+    w, sw, _ = _hann(len(carrier))
+    mean_x, mean_y = _mean(x), _mean(y)
     mh, mv = _mean(z.real), _mean(z.imag)
     zmean = complex(mh, mv)
-    xhi, xlo, yhi, ylo, r2_max = _extrema(xr, yr, xr if r2 is None else r2, r2 is not None)
-    # KeyphasorProjection(carrier).vector(s, order, mean=...) of each signal, by its operations:
-    # the weighted carriers w c and w c^2, their sums, then one dot product per vector
-    wc1 = carrier * wz
-    wc2 = wc1 * carrier
-    s1, s2 = complex(wc1.sum()), complex(wc2.sum())
+    s1, s2, x1, y1, x2, y2, zf, zb = _projections(x, y, z, carrier, w)
+    # numpy's SIMD max and min (exact: any order gives the same extremes)
+    hi, lo = np.maximum.reduce, np.minimum.reduce
+    # KeyphasorProjection(carrier).vector(s, order, mean=...) of each signal:
+    # sum(w (s - mean s) c^order) = sum(s w c^order) - mean(s) sum(w c^order)
     return _Moments(
         mean_x=mean_x,
         mean_y=mean_y,
         mean_h=mh,
         mean_v=mv,
-        v1x=_twice(_order_vector(np.dot(x, wc1), mean_x * s1, sw)),
-        v1y=_twice(_order_vector(np.dot(y, wc1), mean_y * s1, sw)),
-        v2x=_twice(_order_vector(np.dot(x, wc2), mean_x * s2, sw)),
-        v2y=_twice(_order_vector(np.dot(y, wc2), mean_y * s2, sw)),
+        v1x=_twice(_order_vector(x1, mean_x * s1, sw)),
+        v1y=_twice(_order_vector(y1, mean_y * s1, sw)),
+        v2x=_twice(_order_vector(x2, mean_x * s2, sw)),
+        v2y=_twice(_order_vector(y2, mean_y * s2, sw)),
         # forward/backward 1X from the horizontal/vertical orbit
-        forward_1x=abs(_order_vector(np.dot(z, wc1), zmean * s1, sw)),
-        backward_1x=abs(_order_vector(np.vdot(wc1, z), zmean * s1.conjugate(), sw)),
-        pk_pk_x=float(xhi - xlo),  # np.ptp
-        pk_pk_y=float(yhi - ylo),
-        r2_max=float(r2_max),
+        forward_1x=abs(_order_vector(zf, zmean * s1, sw)),
+        backward_1x=abs(_order_vector(zb, zmean * s1.conjugate(), sw)),
+        pk_pk_x=float(hi(x) - lo(x)),  # np.ptp
+        pk_pk_y=float(hi(y) - lo(y)),
+        r2_max=float("nan") if r2 is None else float(hi(r2)),
     )
 
 
@@ -627,15 +657,15 @@ def _check_rows(points):
 def _block_columns(t, t_abs, x, y, p, first, phase, angle, axes, real, cplx, at, cap, pc, a):
     """One block's per-sample columns, written into a :class:`RollingWindow`'s buffers.
 
-    Sample ``i`` goes to ``j = (at + i) % cap`` and ``j + cap`` of ``real`` (t, u, r2) and of rows
-    1-3 of ``cplx`` (z, x, y), and its phase as ``p + 0j`` to ``pc[a + i]`` (for the carrier,
+    Sample ``i`` goes to ``j = (at + i) % cap`` and ``j + cap`` of ``real`` (t, u, r2, x, y) and
+    of row 1 of ``cplx`` (z), and its phase as ``p + 0j`` to ``pc[a + i]`` (for the carrier,
     row 0, which numpy computes).  Bit for bit what the numpy expressions in the comments
     compute: the absolute time ``t + t_abs``; the shaft angle ``u``: the phase steps (from
     ``phase``, the previous sample's, unless ``first``) wrapped to [-pi, pi) as
     ``np.mod(step + pi, 2 pi) - pi``, summed over the block (``np.cumsum``) and added to
     ``angle``; the position ``h, v`` (``probes_to_xy``, ``axes = (ax, ay, -bx, by, det)``),
-    ``r2 = h h + v v``, ``z = h + i v``; and the readings as complex (``x + 0j``).  Returns the
-    block's last ``u``.
+    ``r2 = h h + v v``, ``z = h + i v``; and the readings ``x``, ``y``.  Returns the block's last
+    ``u``.
     """
     ax, ay, nbx, by, det = axes
     two_pi = 2.0 * math.pi
@@ -676,10 +706,10 @@ def _block_columns(t, t_abs, x, y, p, first, phase, angle, axes, real, cplx, at,
         zi = complex(h, v)
         cplx[1, j] = zi
         cplx[1, k] = zi
-        cplx[2, j] = xi
-        cplx[2, k] = xi
-        cplx[3, j] = yi
-        cplx[3, k] = yi
+        real[3, j] = xi
+        real[3, k] = xi
+        real[4, j] = yi
+        real[4, k] = yi
     return u
 
 
@@ -693,16 +723,16 @@ def _put_mirrored(row, values, at, cap):
 
 
 #: Per-sample columns of :class:`PlaneAnalyzer`'s window: sample time (s), unwrapped shaft angle
-#: (rad), ``r2 = h^2 + v^2`` (m^2) of the horizontal/vertical position ``h, v``, carrier
-#: ``exp(-i phase)``, ``z = h + i v`` (m), and the probe readings as ``x + 0j`` (m).
+#: (rad), ``r2 = h^2 + v^2`` (m^2) of the horizontal/vertical position ``h, v``, the probe
+#: readings (m), carrier ``exp(-i phase)`` and ``z = h + i v`` (m).
 _RING_COLUMNS = {
     "t": float,
     "u": float,
     "r2": float,
+    "x": float,
+    "y": float,
     "c": complex,
     "z": complex,
-    "x": complex,
-    "y": complex,
 }
 
 #: Highest sample rate a stream may claim, Hz (10 MHz: beyond any proximity-probe DAQ).
@@ -931,7 +961,7 @@ class PlaneAnalyzer:
         if self._ring is None or self._ring.cap != cap:
             self._ring = RollingWindow(cap, _RING_COLUMNS)
         ring = self._ring
-        real, cplx = ring.buffers  # the groups: t, u, r2 and c, z, x, y (as x + 0j)
+        real, cplx = ring.buffers  # the groups: t, u, r2, x, y and c, z
         at = ring.write_at
         pc = np.empty(m, dtype=complex)  # the phase as p + 0j, then the carrier
         a = 0
@@ -957,12 +987,11 @@ class PlaneAnalyzer:
             return
         self._flush()
         new_samples, self._since = self._since, 0
-        t, u, r2, c, z, x, y = self._ring.views(_RING_COLUMNS)
+        t, u, r2, x, y, c, z = self._ring.views(_RING_COLUMNS)
         speed = self.cfg.speed if self.cfg.speed is not None else _unwrapped_speed(t, u)
         mom = _moments(x, y, z, c, r2 if self.cfg.clearance else None)
         spec = full_spectrum(z.real, z.imag, self.sample_rate, mean=(mom.mean_h, mom.mean_v), z=z)
         feats = _features(float(t[-1]), speed, mom, spec, self.cfg)
-        x, y = x.real, y.real
         gaps = (mom.mean_x, mom.mean_y)
         cand = classify(feats, self.cfg)
         state = self.tracker.update(cand)
