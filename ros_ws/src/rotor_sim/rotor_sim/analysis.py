@@ -302,9 +302,9 @@ def _projections(x, y, z, c, w):
     """The weighted sums of the keyphasor projections of :func:`_moments`, in one pass.
 
     With ``a = w c`` and ``b = w c^2`` (the Hann-weighted carriers of orders 1 and 2): ``sum(a)``,
-    ``sum(b)``, ``sum(x a)``, ``sum(y a)``, ``sum(x b)``, ``sum(y b)``, ``sum(z a)`` and
-    ``sum(conj(a) z)``, complex.  One pass over the window instead of numpy's ten (two products,
-    two sums, six dot products, each a trip through memory).
+    ``sum(b)``, ``sum(x a)``, ``sum(y a)``, ``sum(x b)``, ``sum(y b)`` and ``sum(z a)``, complex.
+    One pass over the window instead of numpy's eight (a product, a sum, five dot products, each a
+    trip through memory).
 
     Parameters
     ----------
@@ -318,10 +318,7 @@ def _projections(x, y, z, c, w):
         Hann window (:func:`~rotor_sim.spectrum.hann`).
     """
     s1r = s1i = s2r = s2i = 0.0
-    x1r = x1i = y1r = y1i = x2r = x2i = y2r = y2i = 0.0
-    # the four products of the parts of z and a, summed apart: sum(z a) and sum(conj(a) z) are
-    # two combinations of the same four sums
-    ha = vb = hb = va = 0.0
+    x1r = x1i = y1r = y1i = x2r = x2i = y2r = y2i = zr = zi = 0.0
     for i in range(c.size):
         cr, ci = c[i].real, c[i].imag
         ar, ai = w[i] * cr, w[i] * ci
@@ -340,10 +337,8 @@ def _projections(x, y, z, c, w):
         y2r += yi * br
         y2i += yi * bi
         h, v = z[i].real, z[i].imag
-        ha += h * ar
-        vb += v * ai
-        hb += h * ai
-        va += v * ar
+        zr += h * ar - v * ai
+        zi += h * ai + v * ar
     return (
         complex(s1r, s1i),
         complex(s2r, s2i),
@@ -351,8 +346,7 @@ def _projections(x, y, z, c, w):
         complex(y1r, y1i),
         complex(x2r, x2i),
         complex(y2r, y2i),
-        complex(ha - vb, hb + va),
-        complex(ha + vb, va - hb),
+        complex(zr, zi),
     )
 
 
@@ -372,11 +366,16 @@ def _moments(
     r2 : ndarray or None
         ``h^2 + v^2``, m^2; None when not needed (no clearance).
     """
-    w, sw, _ = _hann(len(carrier))
+    w, sw, wz = _hann(len(carrier))
     mean_x, mean_y = _mean(x), _mean(y)
     mh, mv = _mean(z.real), _mean(z.imag)
     zmean = complex(mh, mv)
-    s1, s2, x1, y1, x2, y2, zf, zb = _projections(x, y, z, carrier, w)
+    s1, s2, x1, y1, x2, y2, zf = _projections(x, y, z, carrier, w)
+    # The backward 1X by numpy's operations, as before (KeyphasorProjection's): for a near-circular
+    # orbit it is a small difference of large sums, its last ~8 digits rounding, and only the same
+    # operations give the same value.
+    wc1 = carrier * wz
+    sc = complex(wc1.sum())
     # numpy's SIMD max and min (exact: any order gives the same extremes)
     hi, lo = np.maximum.reduce, np.minimum.reduce
     # KeyphasorProjection(carrier).vector(s, order, mean=...) of each signal:
@@ -392,7 +391,7 @@ def _moments(
         v2y=_twice(_order_vector(y2, mean_y * s2, sw)),
         # forward/backward 1X from the horizontal/vertical orbit
         forward_1x=abs(_order_vector(zf, zmean * s1, sw)),
-        backward_1x=abs(_order_vector(zb, zmean * s1.conjugate(), sw)),
+        backward_1x=abs(_order_vector(np.vdot(wc1, z), zmean * sc.conjugate(), sw)),
         pk_pk_x=float(hi(x) - lo(x)),  # np.ptp
         pk_pk_y=float(hi(y) - lo(y)),
         r2_max=float("nan") if r2 is None else float(hi(r2)),
