@@ -235,10 +235,39 @@ def test_moments_of_whole_turns_are_the_components():
         assert abs(got - want) <= 1e-12 * abs(want)
 
 
+def test_carrier_is_numpys_complex_exp():
+    """_carrier(p) is np.exp(-1j * p) to the bit: phases in [-pi, pi), large ones, zeros, tiny."""
+    from numba import njit
+
+    from rotor_sim.analysis import _carrier
+
+    @njit
+    def carriers(p):
+        out = np.empty(p.size, dtype=np.complex128)
+        for i in range(p.size):
+            out[i] = _carrier(p[i])
+        return out
+
+    rng = np.random.default_rng(9)
+    p = np.concatenate(
+        [
+            rng.uniform(-np.pi, np.pi, 500_000),
+            rng.uniform(-1e6, 1e6, 100_000),
+            [0.0, -0.0, np.pi, -np.pi, 5e-324, -5e-324, 1e-300, 2 * np.pi, 1e300],
+        ]
+    )
+    got, want = carriers(p), np.exp(-1j * p)
+    assert got.view(np.uint64).tolist() == want.view(np.uint64).tolist()
+
+
 @pytest.mark.parametrize("sizes", [[3, 4, 5, 2, 7], [9], [12, 1, 10, 11]])
 def test_samples_written_in_place_read_as_appended(sizes):
     """RollingWindow.advance after writes at write_at + k (mod cap, and + cap): append_rows' views."""
-    from rotor_sim.analysis import RollingWindow, _put_mirrored
+    from rotor_sim.analysis import RollingWindow
+
+    def put_mirrored(row, values, at, cap):
+        for i, value in enumerate(values):
+            row[(at + i) % cap] = row[(at + i) % cap + cap] = value
 
     cap, k = 8, 0
     a, b = (
@@ -249,8 +278,8 @@ def test_samples_written_in_place_read_as_appended(sizes):
         t = np.arange(k, k + m, dtype=float)
         a.append_rows([t[None, :], (t + 1j * t)[None, :]])
         (bt,), (bz,) = b.buffers
-        _put_mirrored(bt, t, b.write_at, cap)
-        _put_mirrored(bz, t + 1j * t, b.write_at, cap)
+        put_mirrored(bt, t, b.write_at, cap)
+        put_mirrored(bz, t + 1j * t, b.write_at, cap)
         b.advance(m)
         k += m
         assert a.size == b.size

@@ -653,13 +653,26 @@ def _check_rows(points):
 
 
 @njit(cache=True)
-def _block_columns(t, t_abs, x, y, p, first, phase, angle, axes, real, cplx, at, cap, pc, a):
+def _carrier(p):
+    """``np.exp(-1j * p)`` of one phase ``p`` (rad), bit for bit.
+
+    numpy computes ``(p + 0j) * -1j`` (``-1j`` is ``-0 - 1j``) as ``(+0, -p)``, then ``cexp``:
+    ``exp(+0) = 1`` times ``(cos, sin)`` of the imaginary part, the C library's ``cos`` and
+    ``sin``, which this calls too (a test compares the two on 600 000 phases).  About half the
+    time of numpy's complex exp, and no separate pass.
+    """
+    q = -p
+    return complex(math.cos(q), math.sin(q))
+
+
+@njit(cache=True)
+def _block_columns(t, t_abs, x, y, p, first, phase, angle, axes, real, cplx, at, cap):
     """One block's per-sample columns, written into a :class:`RollingWindow`'s buffers.
 
     Sample ``i`` goes to ``j = (at + i) % cap`` and ``j + cap`` of ``real`` (t, u, r2, x, y) and
-    of row 1 of ``cplx`` (z), and its phase as ``p + 0j`` to ``pc[a + i]`` (for the carrier,
-    row 0, which numpy computes).  Bit for bit what the numpy expressions in the comments
-    compute: the absolute time ``t + t_abs``; the shaft angle ``u``: the phase steps (from
+    of ``cplx`` (c, z).  Bit for bit what the numpy expressions in the comments compute: the
+    absolute time ``t + t_abs``; the carrier ``np.exp(-1j * p)`` (see :func:`_carrier`); the
+    shaft angle ``u``: the phase steps (from
     ``phase``, the previous sample's, unless ``first``) wrapped to [-pi, pi) as
     ``np.mod(step + pi, 2 pi) - pi``, summed over the block (``np.cumsum``) and added to
     ``angle``; the position ``h, v`` (``probes_to_xy``, ``axes = (ax, ay, -bx, by, det)``),
@@ -701,7 +714,9 @@ def _block_columns(t, t_abs, x, y, p, first, phase, angle, axes, real, cplx, at,
         r2 = h * h + v * v
         real[2, j] = r2
         real[2, k] = r2
-        pc[a + i] = q
+        ci = _carrier(q)
+        cplx[0, j] = ci
+        cplx[0, k] = ci
         zi = complex(h, v)
         cplx[1, j] = zi
         cplx[1, k] = zi
@@ -710,15 +725,6 @@ def _block_columns(t, t_abs, x, y, p, first, phase, angle, axes, real, cplx, at,
         real[4, j] = yi
         real[4, k] = yi
     return u
-
-
-@njit(cache=True)
-def _put_mirrored(row, values, at, cap):
-    """``values[k]`` to ``row[(at + k) % cap]`` and ``row[(at + k) % cap + cap]``, in order."""
-    for k in range(values.size):
-        j = (at + k) % cap
-        row[j] = values[k]
-        row[j + cap] = values[k]
 
 
 #: Per-sample columns of :class:`PlaneAnalyzer`'s window: sample time (s), unwrapped shaft angle
@@ -962,21 +968,17 @@ class PlaneAnalyzer:
         ring = self._ring
         real, cplx = ring.buffers  # the groups: t, u, r2, x, y and c, z
         at = ring.write_at
-        pc = np.empty(m, dtype=complex)  # the phase as p + 0j, then the carrier
         a = 0
         first = self._last_phase is None
         phase = 0.0 if first else self._last_phase
         angle = self._last_angle
         for t, t_abs, x, y, p in pending:  # block by block, as the blocks came (the same sums)
             angle = _block_columns(
-                t, t_abs, x, y, p, first, phase, angle, self._axes, real, cplx, at + a, cap, pc, a
+                t, t_abs, x, y, p, first, phase, angle, self._axes, real, cplx, at + a, cap
             )
             a += len(t)
             first, phase = False, float(p[-1])
         self._last_angle, self._last_phase = float(angle), phase
-        # exp(-i p), as numpy computes it from p + 0j
-        np.exp(np.multiply(pc, -1j, out=pc), out=pc)
-        _put_mirrored(cplx[0], pc, at, cap)
         ring.advance(m)
 
     def _maybe_report(self) -> Iterator[WindowReport]:
