@@ -99,4 +99,12 @@ if [ -f "$ts_dir/package-lock.json" ]; then
     fi
 fi
 # --- end TypeScript bag reader ---
+
+# --- numba's compiled kernels, into their on-disk caches: otherwise the first run after an
+# install compiles them inside the live nodes, which then fall seconds behind their stream ---
+say "compiling the model and analysis kernels (cached: seconds when nothing changed)"
+(
+    # shellcheck disable=SC1091
+    source "$ROOT/scripts/env.sh" && python "$ROOT/scripts/warm_caches.py"
+) || { say "compiling the kernels failed (python scripts/warm_caches.py)"; exit 1; }
 say "done; enter the environment with: source scripts/env.sh"
