@@ -123,6 +123,52 @@ def test_dask_local_cluster_equals_local(spec_file, reference, tmp_path):
     assert tree(tmp_path / "sent") == tree(reference)
 
 
+def test_dask_tasks_of_several_items_make_the_same_corpus(
+    spec_file, reference, tmp_path, monkeypatch
+):
+    from distributed import LocalCluster
+
+    # one Dask task per group of items (dataset.task_groups); groups of three here (the last
+    # one short)
+    monkeypatch.setattr(
+        dataset,
+        "task_groups",
+        lambda tasks, workers: [tasks[i : i + 3] for i in range(0, len(tasks), 3)],
+    )
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        corpus = dataset.generate(
+            dataset.load_spec(spec_file), tmp_path / "grouped", scheduler=cluster.scheduler_address
+        )
+    assert corpus.made == 4
+    assert tree(tmp_path / "grouped") == tree(reference)
+
+
+def test_task_groups_keep_the_order_and_balance_the_workers(spec_file):
+    spec = dataset.parse_spec(
+        {
+            "seed": 1,
+            "groups": [
+                {
+                    "name": "a",
+                    "count": 100,
+                    "template": {"case": 4, "bearing": "cavitated", "duration": 45.0},
+                },
+            ],
+        }
+    )
+    tasks = spec.tasks()
+    for workers in (1, 2, 8, 40):
+        groups = dataset.task_groups(tasks, workers)
+        assert [t for g in groups for t in g] == tasks  # every item once, in order
+        # up to TASK_SIM_SECONDS of simulated time per task, at least four tasks per worker
+        assert max(sum(t.duration for t in g) for g in groups) <= dataset.TASK_SIM_SECONDS
+        assert len(groups) >= min(len(tasks), 4 * workers)
+    assert len(dataset.task_groups(tasks, 1)) < len(tasks)  # items are grouped
+    assert dataset.task_groups([], 2) == []
+
+
 def test_draws_follow_the_spec_and_the_seed(spec_file):
     spec = dataset.load_spec(spec_file)
     a, b = spec.tasks(), spec.tasks(12)

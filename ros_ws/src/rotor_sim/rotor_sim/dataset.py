@@ -697,15 +697,18 @@ def _run_dask(
         (workdir / token).write_text(text, encoding="utf-8")
         shared = (str(workdir.resolve()), token, text)
     run = secrets.token_hex(6)  # keys of this run only: never another run's result
+    workers = len(client.scheduler_info().get("workers") or ()) or 1
     futures = {
-        client.submit(make_item, t, None, shared, key=f"rotor_sim-item-{t.id}-{run}"): t
-        for t in tasks
+        client.submit(
+            make_items, group, shared, key=f"rotor_sim-items-{group[0].id}-{len(group)}-{run}"
+        ): group
+        for group in task_groups(tasks, workers)
     }
     try:
         for fut in _completed(as_completed(list(futures), loop=client.loop), stop):
-            t = futures[fut]
+            group = futures[fut]
             try:
-                result = fut.result()
+                results = fut.result()
             except ModuleNotFoundError as exc:
                 raise DatasetError(
                     f"a Dask worker cannot import {exc.name!r}: install rotor_sim on every "
@@ -713,10 +716,32 @@ def _run_dask(
                     "'source scripts/env.sh'"
                 ) from None
             fut.release()
-            yield t, result
+            yield from zip(group, results)
     finally:
         for fut in futures:
             fut.cancel()
+
+
+#: Simulated seconds of items one Dask task makes, at most (a task costs the client, the
+#: scheduler and the workers a few ms whatever its size: at corpus speed an item is a quarter
+#: of a second of work, so one task per item spent ~5 % of the machine on the tasks).
+TASK_SIM_SECONDS = 180.0
+
+
+def task_groups(tasks: list[ItemTask], workers: int) -> list[list[ItemTask]]:
+    """``tasks`` in consecutive groups, one Dask task each: up to :data:`TASK_SIM_SECONDS` of
+    simulated time per group, and at least four groups per worker while there are items
+    enough, so that the workers finish together (the same corpus whatever the grouping)."""
+    if not tasks:
+        return []
+    mean = sum(t.duration for t in tasks) / len(tasks)
+    size = max(1, min(int(TASK_SIM_SECONDS // max(mean, 1e-9)), len(tasks) // (4 * workers)))
+    return [tasks[i : i + size] for i in range(0, len(tasks), size)]
+
+
+def make_items(tasks: list[ItemTask], shared: tuple[str, str, str] | None) -> list[ItemResult]:
+    """:func:`make_item` of each of ``tasks``, on a Dask worker (one task, many items)."""
+    return [make_item(t, None, shared) for t in tasks]
 
 
 def _completed(ac, stop: StopRequest | None) -> Iterator:
