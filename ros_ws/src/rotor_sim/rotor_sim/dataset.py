@@ -42,13 +42,14 @@ import io
 import json
 import logging
 import math
-import multiprocessing
 import os
 import secrets
 import shutil
 import signal
 import tempfile
 import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping
@@ -476,7 +477,6 @@ class ItemResult:
     record: dict
     files: dict[str, bytes] | None = None
     wall_s: float = 0.0
-    record_index: int = -1
     version: str = __version__  # of the rotor_sim that made it (a worker's may differ)
 
 
@@ -624,40 +624,40 @@ def _run_inline(
 def _run_processes(
     tasks: list[ItemTask], workdir: Path, jobs: int, stop: StopRequest | None = None
 ) -> Iterator[tuple[ItemTask, ItemResult]]:
-    by_index = {t.index: t for t in tasks}
-    pool = multiprocessing.Pool(jobs, initializer=_worker_signals)
+    # concurrent.futures, not multiprocessing.Pool: a worker killed while it held the task
+    # queue's lock (a control-group SIGTERM) left Pool.terminate waiting for that lock for ever;
+    # the executor notices a dead worker, ends the others and reports the pool broken
+    pool = ProcessPoolExecutor(jobs, initializer=_worker_signals)
     try:
-        work = [(t, str(workdir)) for t in tasks]
-        results = pool.imap_unordered(_make_item_star, work, chunksize=1)
-        while True:
-            try:
-                # a bounded wait, so that a stop request is seen while items run (a worker
-                # killed by a control-group SIGTERM would otherwise leave this waiting for ever)
-                res = results.next(timeout=STOP_POLL)
-            except multiprocessing.TimeoutError:
-                _check_stop(stop)
-                continue
-            except StopIteration:
-                break
-            yield by_index[res.record_index], res
-        pool.close()
+        pending = {pool.submit(make_item, t, str(workdir)): t for t in tasks}
+        while pending:
+            # a bounded wait, so that a stop request is seen while items run
+            done, _ = wait(pending, timeout=STOP_POLL, return_when=FIRST_COMPLETED)
+            _check_stop(stop)
+            for fut in done:
+                t = pending.pop(fut)
+                try:
+                    res = fut.result()
+                except BrokenProcessPool:
+                    raise DatasetError(
+                        "a worker process died (killed, or out of memory); the items finished "
+                        "so far stay: run the same command again to finish the corpus"
+                    ) from None
+                yield t, res
     finally:
-        pool.terminate()  # an error or a stop: end the items still running, now
-        pool.join()
+        # an error or a stop: end the items still running, now (their half-made bags are
+        # removed with the staging directory)
+        for proc in list(getattr(pool, "_processes", {}).values()):
+            proc.kill()
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _worker_signals() -> None:
-    # Ctrl-C reaches the whole process group: the parent stops the workers itself (with
-    # pool.terminate, a SIGTERM, which must keep its default action here: a forked worker
-    # inherits the parent's stop handler, which only records)
+    # Ctrl-C reaches the whole process group: the parent stops the workers itself.  SIGTERM
+    # keeps its default action: a forked worker inherits the parent's stop handler, which
+    # only records, and a service manager's SIGTERM to every process must end it.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
-
-
-def _make_item_star(args: tuple) -> ItemResult:
-    res = make_item(*args)
-    res.record_index = args[0].index
-    return res
 
 
 def _connect(address: str):
