@@ -237,7 +237,9 @@ def test_signal_during_start_up_is_a_clean_stop(cpu_load, tmp_path):
         assert_clean(run, run.finish(30))
 
 
-@pytest.mark.parametrize("k", range(2))
+# one run each: SIGINT every 2 ms over the whole exit meets the window every time (all eight runs
+# of the first version of this test failed before the fix)
+@pytest.mark.parametrize("k", range(1))
 @pytest.mark.parametrize(
     "exe,args",
     [
