@@ -42,7 +42,7 @@ from mcap.records import (
 from mcap.stream_reader import StreamReader, breakup_chunk
 
 from .errors import RotorSimError
-from .mcap_writer import crc32
+from .mcap_writer import CHUNK_HEAD, INDEX_HEAD, MESSAGE_HEAD, crc32
 
 log = logging.getLogger(__name__)
 
@@ -491,10 +491,15 @@ def _indexed_file(path: Path, topics: set[str]) -> list[BagMessage] | None:
             channels = {cid: ch for cid, ch in summary.channels.items() if ch.topic in topics}
             if not channels:
                 return out
-            qos_of = {
-                cid: tuple(parse_qos(ch.metadata.get("offered_qos_profiles", "")))
-                for cid, ch in channels.items()
-            }
+            # per channel what every message of it carries: type, QoS, schema text
+            about = {}
+            for cid, ch in channels.items():
+                sc = summary.schemas.get(ch.schema_id)
+                about[cid] = (
+                    sc.name if sc else "",
+                    tuple(parse_qos(ch.metadata.get("offered_qos_profiles", ""))),
+                    sc.data.decode("utf-8", "replace") if sc else "",
+                )
             for ci in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
                 ids = [c for c in ci.message_index_offsets if c in channels]
                 if not ids:
@@ -504,8 +509,8 @@ def _indexed_file(path: Path, topics: set[str]) -> list[BagMessage] | None:
                 if len(raw) != ci.chunk_length or raw[0] != Opcode.CHUNK:
                     return None
                 # the Chunk record read in place: times, sizes, CRC, compression, records
-                _, _, size, crc, n = _CHUNK_HEAD.unpack_from(raw, 9)
-                at = 9 + _CHUNK_HEAD.size
+                *_, size, crc, n = CHUNK_HEAD.unpack_from(raw)
+                at = CHUNK_HEAD.size
                 compression = bytes(raw[at : at + n]).decode()
                 (stored,) = struct.unpack_from("<Q", raw, at + n)
                 at += n + 8
@@ -513,47 +518,37 @@ def _indexed_file(path: Path, topics: set[str]) -> list[BagMessage] | None:
                 offsets = []
                 for c in ids:
                     fh.seek(ci.message_index_offsets[c])
-                    head = fh.read(15)
-                    if len(head) != 15 or head[0] != Opcode.MESSAGE_INDEX:
+                    head = fh.read(INDEX_HEAD.size)
+                    if len(head) != INDEX_HEAD.size or head[0] != Opcode.MESSAGE_INDEX:
                         return None
-                    _, _, channel_id, size = _INDEX_HEAD.unpack(head)
-                    pairs = fh.read(size)
-                    if channel_id != c or len(pairs) != size or size % 16:
+                    _, _, channel_id, pairs_len = INDEX_HEAD.unpack(head)
+                    pairs = fh.read(pairs_len)
+                    if channel_id != c or len(pairs) != pairs_len or pairs_len % 16:
                         return None
-                    offsets += struct.unpack(f"<{size // 8}Q", pairs)[1::2]
+                    offsets += struct.unpack(f"<{pairs_len // 8}Q", pairs)[1::2]  # (time, offset)
                 for off in sorted(offsets):
-                    op, length, c, seq, log_time, publish_time = _MESSAGE_HEAD.unpack_from(
+                    op, length, c, seq, log_time, publish_time = MESSAGE_HEAD.unpack_from(
                         data, off
                     )
                     end = off + 9 + length
                     if op != Opcode.MESSAGE or c not in channels or end > len(data):
                         return None
-                    ch = channels[c]
-                    sc = summary.schemas.get(ch.schema_id)
+                    type_name, qos, text = about[c]
                     out.append(
                         BagMessage(
-                            ch.topic,
-                            sc.name if sc else "",
+                            channels[c].topic,
+                            type_name,
                             log_time,
                             publish_time,
-                            bytes(data[off + _MESSAGE_HEAD.size : end]),
-                            qos_of[c],
+                            bytes(data[off + MESSAGE_HEAD.size : end]),
+                            qos,
                             seq,
-                            sc.data.decode("utf-8", "replace") if sc else "",
+                            text,
                         )
                     )
     except Exception:  # noqa: BLE001 - any inconsistency: stream the file instead
         return None
     return out
-
-
-#: A Message record's head (opcode, length, channel, sequence, log time, publish time) and a
-#: MessageIndex record's (opcode, length, channel, length of its pairs).
-_MESSAGE_HEAD = struct.Struct("<BQHIQQ")
-_INDEX_HEAD = struct.Struct("<BQHI")
-#: A Chunk record after its opcode and length: start and end time, uncompressed size and CRC,
-#: the compression name's length (the name, then the records' length, follow).
-_CHUNK_HEAD = struct.Struct("<QQQII")
 
 
 def iter_messages(

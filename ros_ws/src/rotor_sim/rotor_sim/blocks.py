@@ -27,6 +27,7 @@ from typing import Sequence
 import numpy as np
 
 from .errors import RotorSimError
+from .msgencode import CDR_LE
 
 FIELD_NAMES = ("t", "x", "y", "phase")
 #: numpy dtype of one point (little-endian float64 x 4, 32 bytes).
@@ -164,21 +165,24 @@ def serialize(block: ProbeBlock, frame_id: str, align: int = 1) -> bytes:
         data = memoryview(block.points).cast("B")
     else:
         data = pack(block.t, block.x, block.y, block.phase)
-    n = len(block)
     sec, nsec = ns_to_stamp(block.stamp_ns)
-    parts = [
-        b"\x00\x01\x00\x00",
-        struct.pack("<iI", sec, nsec),
-        lay.frame,
-        struct.pack("<II", 1, n),
-        lay.middle,
-        struct.pack("<III", POINT_STEP, POINT_STEP * n, len(data)),
-        data,
-        b"\x01",
-    ]
+    parts = [*_cloud_head(lay, len(block), struct.pack("<iI", sec, nsec)), data, b"\x01"]
     if align > 1:
         parts.append(b"\0" * (-sum(map(len, parts)) % align))
     return b"".join(parts)
+
+
+def _cloud_head(lay: _CdrLayout, n: int, stamp: bytes) -> tuple[bytes, ...]:
+    """A probe block's message before its points: encapsulation, ``stamp`` (8 bytes), frame
+    id, height and width, the fields, point_step, row_step and the points' length."""
+    return (
+        CDR_LE,
+        stamp,
+        lay.frame,
+        struct.pack("<II", 1, n),
+        lay.middle,
+        struct.pack("<III", POINT_STEP, POINT_STEP * n, POINT_STEP * n),
+    )
 
 
 # -- many blocks at once: one row of bytes per message (the offline writer's batches) ---------
@@ -207,16 +211,7 @@ def serialize_rows(
     n = points[0].shape[0]
     lay = _layout(frame_id)
     data_len = POINT_STEP * n
-    head = b"".join(
-        (
-            b"\x00\x01\x00\x00",
-            bytes(8),  # the stamps, below
-            lay.frame,
-            struct.pack("<II", 1, n),
-            lay.middle,
-            struct.pack("<III", POINT_STEP, POINT_STEP * n, data_len),
-        )
-    )
+    head = b"".join(_cloud_head(lay, n, bytes(8)))  # the stamps go in below
     at = len(head) + data_len
     size = at + 1
     rows = np.empty((b, size + (-size % align if align > 1 else 0)), np.uint8)
@@ -233,7 +228,7 @@ def serialize_rows(
 def clock_rows(stamps_ns: np.ndarray) -> np.ndarray:
     """:func:`serialize_clock` of each of ``stamps_ns`` (ns), as ``(B, 12)`` uint8 rows."""
     rows = np.empty((len(stamps_ns), 12), np.uint8)
-    rows[:, :4] = np.frombuffer(b"\x00\x01\x00\x00", np.uint8)
+    rows[:, :4] = np.frombuffer(CDR_LE, np.uint8)
     rows[:, 4:] = stamp_rows(stamps_ns)
     return rows
 
@@ -253,7 +248,7 @@ def shaft_rows(stamps_ns: np.ndarray, angles: np.ndarray, speeds: np.ndarray) ->
 def serialize_clock(ns: int) -> bytes:
     """A serialized ``rosgraph_msgs/Clock`` at ``ns`` (CDR: encapsulation, int32 s, uint32 ns)."""
     sec, nsec = ns_to_stamp(ns)
-    return b"\x00\x01\x00\x00" + struct.pack("<iI", sec, nsec)
+    return CDR_LE + struct.pack("<iI", sec, nsec)
 
 
 def serialize_shaft(stamp_ns: int, angle: float, speed: float) -> bytes:
@@ -273,7 +268,7 @@ def _shaft_parts(stamp: bytes, angle: float, speed: float) -> tuple[bytes, ...]:
     # count 48..52, pad to 56, value 56..64, effort count 64..68; no trailing padding (what
     # Fast DDS puts on the wire, and what rosbags' exact-size check accepts)
     return (
-        b"\x00\x01\x00\x00",
+        CDR_LE,
         stamp,
         b"\x01\x00\x00\x00\x00\x00\x00\x00",
         struct.pack("<II", 1, 6),

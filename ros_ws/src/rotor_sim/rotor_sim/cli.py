@@ -410,13 +410,9 @@ def _simulate_scenario(args: argparse.Namespace) -> int:
     try:
         path, counts = write_bag(cfg, args.out, args.namespace, progress=progress)
     except Interrupted as exc:
-        bar.close()
-        print(
-            f"rotor_sim simulate: {exc}; the bag {args.out} is finished with the blocks made "
-            "so far",
-            file=sys.stderr,
-        )
-        return 128 + exc.signum
+        raise Interrupted(
+            exc.signum, f"{exc}; the bag {args.out} is finished with the blocks made so far"
+        ) from None
     finally:
         bar.close()
         stop.restore()
@@ -463,6 +459,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SimulationError as exc:
         print(f"rotor_sim {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_SIMULATION
+    except Interrupted as exc:  # a stop signal, taken at a safe point: 128 + its number
+        print(f"rotor_sim {args.command}: {exc}", file=sys.stderr)
+        return 128 + exc.signum
     except RotorSimError as exc:
         print(f"rotor_sim {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE

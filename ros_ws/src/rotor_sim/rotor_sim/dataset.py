@@ -686,7 +686,8 @@ def _run_dask(
 ) -> Iterator[tuple[ItemTask, ItemResult]]:
     from distributed import as_completed
 
-    if not client.scheduler_info().get("workers"):
+    workers = len(client.scheduler_info().get("workers") or ())
+    if not workers:
         log.warning("the scheduler has no workers yet; the items wait for one")
     # workers that see this token share our disk and write into workdir directly; the others
     # send their bags' bytes (either way the same bytes arrive)
@@ -697,12 +698,11 @@ def _run_dask(
         (workdir / token).write_text(text, encoding="utf-8")
         shared = (str(workdir.resolve()), token, text)
     run = secrets.token_hex(6)  # keys of this run only: never another run's result
-    workers = len(client.scheduler_info().get("workers") or ()) or 1
     futures = {
         client.submit(
             make_items, group, shared, key=f"rotor_sim-items-{group[0].id}-{len(group)}-{run}"
         ): group
-        for group in task_groups(tasks, workers)
+        for group in task_groups(tasks, max(workers, 1))
     }
     try:
         for fut in _completed(as_completed(list(futures), loop=client.loop), stop):
@@ -906,7 +906,6 @@ def _generate(spec, tasks, seed, out, jobs, client, progress, start, share_disk,
                         progress(
                             len(records), len(tasks), done_s + made_s, total_s, made_s / todo_s
                         )
-                    _check_stop(stop)
         finally:
             try:  # every installed item listed, however the loop ended
                 _write_manifest(out, spec, seed, tasks, records)

@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import logging
 import os
-import sys
 
 from .cli_args import file_access, positive_int
 from .errors import Interrupted
@@ -86,13 +85,11 @@ def cmd_dataset(args: argparse.Namespace) -> int:
                 stop=stop,
             )
     except Interrupted as exc:
-        bar.close()  # the message on a line of its own
-        print(
-            f"rotor_sim dataset: {exc}; the finished items stay in {args.out} (manifest "
-            "complete: false); run the same command again to finish the corpus",
-            file=sys.stderr,
-        )
-        return 128 + exc.signum
+        raise Interrupted(
+            exc.signum,
+            f"{exc}; the finished items stay in {args.out} (manifest complete: false); run "
+            "the same command again to finish the corpus",
+        ) from None
     finally:
         bar.close()
         stop.restore()

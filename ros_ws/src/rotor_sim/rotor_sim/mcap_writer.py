@@ -46,13 +46,13 @@ except ImportError:  # pragma: no cover - a user's environment without it
 #: Chunk compressions by their MCAP name ("" = none).
 COMPRESSORS = {"zstd": zstandard.compress, "lz4": lz4.frame.compress, "": None}
 #: opcode, record length, channel id, sequence, log time, publish time (the Message record).
-_MESSAGE_HEAD = struct.Struct("<BQHIQQ")
-_MESSAGE_FIXED = _MESSAGE_HEAD.size - 9  # record length without the data
+MESSAGE_HEAD = struct.Struct("<BQHIQQ")
+_MESSAGE_FIXED = MESSAGE_HEAD.size - 9  # record length without the data
 #: opcode, record length, start time, end time, uncompressed size, CRC, compression length.
-_CHUNK_HEAD = struct.Struct("<BQQQQII")
-_CHUNK_FIXED = _CHUNK_HEAD.size - 9 + 8  # record length without compression name and data
+CHUNK_HEAD = struct.Struct("<BQQQQII")
+_CHUNK_FIXED = CHUNK_HEAD.size - 9 + 8  # record length without compression name and data
 #: opcode, record length, channel id, records length (the MessageIndex record before its pairs).
-_INDEX_HEAD = struct.Struct("<BQHI")
+INDEX_HEAD = struct.Struct("<BQHI")
 
 
 class McapWriterError(RotorSimError):
@@ -180,8 +180,8 @@ class McapWriter:
             self._end_time = log_time
         self._message_count += len(messages)
         counts = self._channel_counts
-        pack_into = _MESSAGE_HEAD.pack_into
-        head = _MESSAGE_HEAD.size
+        pack_into = MESSAGE_HEAD.pack_into
+        head = MESSAGE_HEAD.size
         buf = self._buf
         pos = self._pos
         # every message of the call has the same log time: the chunk's time span once
@@ -236,7 +236,7 @@ class McapWriter:
             raise McapWriterError("add_message after finish")
         times = np.asarray(log_times, np.int64)
         b = times.size
-        head = _MESSAGE_HEAD.size
+        head = MESSAGE_HEAD.size
         starts = []  # each message's record offset in a row of records
         row = 0
         for col in columns:
@@ -259,14 +259,14 @@ class McapWriter:
         pos = self._pos
         end = pos + k * row
         self._room(end)
-        head = _MESSAGE_HEAD.size
+        head = MESSAGE_HEAD.size
         stamp = times.astype("<u8").reshape(k, 1).view(np.uint8)
         dst = np.frombuffer(self._buf, np.uint8, count=k * row, offset=pos).reshape(k, row)
         try:
             for c, col, at in zip(channel_ids, columns, starts):
                 size = col.shape[1]
                 dst[:, at : at + head] = np.frombuffer(
-                    _MESSAGE_HEAD.pack(Opcode.MESSAGE, _MESSAGE_FIXED + size, c, 0, 0, 0),
+                    MESSAGE_HEAD.pack(Opcode.MESSAGE, _MESSAGE_FIXED + size, c, 0, 0, 0),
                     np.uint8,
                 )
                 dst[:, at + head - 16 : at + head - 8] = stamp  # log time
@@ -317,7 +317,7 @@ class McapWriter:
             # the chunk's megabyte goes to the file without the copies a RecordBuilder makes.
             name = self._compression.encode()
             head = (
-                _CHUNK_HEAD.pack(
+                CHUNK_HEAD.pack(
                     Opcode.CHUNK,
                     _CHUNK_FIXED + len(name) + len(compressed),
                     self._chunk_start,
@@ -339,9 +339,9 @@ class McapWriter:
             for channel_id, flat in self._index.items():
                 offsets[channel_id] = at
                 n = len(flat)
-                parts.append(_INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, 6 + 8 * n, channel_id, 8 * n))
+                parts.append(INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, 6 + 8 * n, channel_id, 8 * n))
                 parts.append(struct.pack(f"<{n}Q", *flat))
-                at += _INDEX_HEAD.size + 8 * n
+                at += INDEX_HEAD.size + 8 * n
             indexes = b"".join(parts)
             self._stream.write(indexes)
             self._chunk_indexes.append(

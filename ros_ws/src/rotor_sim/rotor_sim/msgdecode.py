@@ -32,6 +32,7 @@ from .blocks import (
     unpack,
 )
 from .errors import RotorSimError
+from .msgencode import CDR_LE
 
 POINT_CLOUD2 = "sensor_msgs/msg/PointCloud2"
 #: The PointFields of a block as the simulator writes them: (name, offset, datatype).
@@ -98,13 +99,13 @@ class MessageDecoder:
         be), they say what they said then.  Otherwise the header is read and remembered (the
         last :data:`_HEADERS` of them: one per stream).
         """
-        if data[:4] == _CDR_LE:
+        if data[:4] == CDR_LE:
             for key, info in self._headers:
                 off, size = info[-2:]
                 if len(data) > off + size and data[12:off] == key:
                     return _cloud(data, info[:-2], memoryview(data)[off : off + size])
         cloud, off = _read_point_cloud_at(data)
-        if cloud is not None and data[:4] == _CDR_LE:
+        if cloud is not None and data[:4] == CDR_LE:
             _, frame_id, fields, is_bigendian, point_step, width, height, view = cloud
             info = (frame_id, fields, is_bigendian, point_step, width, height, off, len(view))
             self._headers = self._headers[1 - _HEADERS :] + [(bytes(data[12:off]), info)]
@@ -277,7 +278,6 @@ def block_samples(data: bytes) -> int:
     return height * width
 
 
-_CDR_LE = b"\x00\x01\x00\x00"
 #: Block headers a :class:`MessageDecoder` remembers (one per stream it decodes).
 _HEADERS = 8
 
@@ -308,47 +308,47 @@ def read_status_message(data: bytes, name: str) -> tuple[int, str | None] | None
     not the 76 of its values, which reading a corpus item's labels back would spend on every
     block.
     """
-    if len(data) < 12 or data[:4] != b"\x00\x01\x00\x00":
+    if len(data) < 12 or data[:4] != CDR_LE:
         return None
     end = len(data)
     try:
         sec, nsec = _STAMP(data, 4)
-        off = _skip_string(data, 12, end)  # frame_id
+        wanted = name.encode()
+        off = _string_at(data, 12, end)[1]  # frame_id
         off += -(off - 4) & 3
         count = _U32(data, off)[0]
         off += 4
+        if count > end:
+            return None
         for _ in range(count):
-            start = off + 1  # after the level
-            off = _skip_string(data, start, end)
-            n = _U32(data, start + (-(start - 4) & 3))[0]
-            if data[off - n : off - 1] == name.encode():
-                at = off + (-(off - 4) & 3)
-                n = _U32(data, at)[0]
-                if n == 0 or at + 3 + n >= end or data[at + 3 + n] != 0:
-                    return None
-                return sec * 1_000_000_000 + nsec, data[at + 4 : at + 3 + n].decode()
-            off = _skip_string(data, off, end)  # message
-            off = _skip_string(data, off, end)  # hardware_id
+            text, off = _string_at(data, off + 1, end)  # the name, after the level
+            if data[text : off - 1] == wanted:
+                text, after = _string_at(data, off, end)
+                return sec * 1_000_000_000 + nsec, data[text : after - 1].decode()
+            off = _string_at(data, off, end)[1]  # message
+            off = _string_at(data, off, end)[1]  # hardware_id
             off += -(off - 4) & 3
             nv = _U32(data, off)[0]
             off += 4
             if nv > end:
                 return None
             for _ in range(2 * nv):  # key, value
-                off = _skip_string(data, off, end)
+                off = _string_at(data, off, end)[1]
     except (ValueError, IndexError, struct.error, UnicodeDecodeError):
         return None
     return sec * 1_000_000_000 + nsec, None
 
 
-def _skip_string(data: bytes, off: int, end: int) -> int:
-    """The offset after the CDR string at ``off`` (alignment counted from 4, as the reader's)."""
+def _string_at(data: bytes, off: int, end: int) -> tuple[int, int]:
+    """``(start, after)`` of the CDR string at ``off`` of ``data`` (alignment counted from 4):
+    its text is ``data[start : after - 1]``; ValueError unless it ends in its NUL before
+    ``end``."""
     off += -(off - 4) & 3
     n = _U32(data, off)[0]
     stop = off + 3 + n
     if n == 0 or stop >= end or data[stop] != 0:
         raise ValueError("bad string")
-    return stop + 1
+    return off + 4, stop + 1
 
 
 def read_diagnostic_array(data: bytes) -> tuple[int, list[dict]] | None:
@@ -360,7 +360,7 @@ def read_diagnostic_array(data: bytes) -> tuple[int, list[dict]] | None:
     would (not little-endian CDR, a length past the end, text that is not UTF-8): the generic
     decoder then reports what is wrong.
     """
-    if len(data) < 12 or data[:4] != b"\x00\x01\x00\x00":
+    if len(data) < 12 or data[:4] != CDR_LE:
         return None
     end = len(data)
     try:
@@ -368,12 +368,8 @@ def read_diagnostic_array(data: bytes) -> tuple[int, list[dict]] | None:
         off = 12  # buffer offset; CDR alignment counts from 4
 
         def string(off: int) -> tuple[str, int]:
-            off += -(off - 4) & 3
-            n = _U32(data, off)[0]
-            stop = off + 3 + n
-            if n == 0 or stop >= end or data[stop] != 0:
-                raise ValueError("bad string")
-            return data[off + 4 : stop].decode(), stop + 1
+            start, after = _string_at(data, off, end)
+            return data[start : after - 1].decode(), after
 
         _, off = string(off)  # frame_id
         off += -(off - 4) & 3

@@ -46,6 +46,5 @@ class ProgressBar:
     def close(self) -> None:
         """End the bar's line, if a bar was drawn."""
         if self.enabled:
-            self.enabled = False  # once: a second close writes nothing
             self.stream.write("\n")
             self.stream.flush()

@@ -153,7 +153,7 @@ def like_blocks(a: RigBlock, b: RigBlock) -> bool:
     """``a`` and ``b`` have the same messages in the same layout (:func:`block_columns`): the
     same planes of whole, pre-built rows of one size, no event edge or error, the same events
     active, truth in both or neither."""
-    if b.edges or b.error is not None or b.planes.keys() != a.planes.keys():
+    if any(x.edges or x.error is not None for x in (a, b)) or b.planes.keys() != a.planes.keys():
         return False
     for plane, pb in b.planes.items():
         pa = a.planes[plane]
