@@ -1,5 +1,6 @@
 """Analysis core against signals with known answers, and against the model."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -234,13 +235,16 @@ def _whirl_signal(seconds, fs, seed=7):
 
 
 @pytest.mark.parametrize("block_samples", [250, 333, 1000, 2600])
-def test_rolling_analyzer_equals_window_features_bit_for_bit(block_samples):
-    """Each report equals window_features of its window, to the last bit.
+def test_rolling_analyzer_equals_window_features(block_samples):
+    """Each report equals window_features of its window, to rounding.
 
     The analyzer computes the per-sample columns once per block (and only when a report needs
-    them), keeps the probe readings as complex, and builds the spectrum in place: all of it
-    must give the very numbers of the plain function.  Blocks that do not divide the hop test
-    the deferred batches.
+    them), sums each sample once as it enters the window (rotor_sim.moments), keeps the probe
+    readings as complex, and builds the spectrum in place: the same formulas as the plain
+    function, summed in another order.  Rounding is ~1e-16 of the sums' terms; 1e-10 relative
+    (1e-18 m absolute: a zero 2X) leaves room for the cancellations in the order vectors.
+    Blocks that do not divide the hop test the deferred batches and windows that start inside a
+    run.
     """
     cfg = AnalysisConfig(window=0.5, update_rate=8.0, clearance=1e-4, speed=50.0)
     t, x, y, p = _whirl_signal(4.0, FS)
@@ -256,9 +260,13 @@ def test_rolling_analyzer_equals_window_features_bit_for_bit(block_samples):
             ref, ref_spec = window_features(
                 np.concatenate(times)[s], x[s], y[s], p[s], an.sample_rate, cfg
             )
-            assert item.features == ref
+            for name, want in dataclasses.asdict(ref).items():
+                got = getattr(item.features, name)
+                assert got == pytest.approx(want, rel=1e-10, abs=1e-18), name
             for name in ("frequency", "forward", "backward", "x", "y"):
-                assert np.array_equal(getattr(item.spectrum, name), getattr(ref_spec, name))
+                want = getattr(ref_spec, name)
+                got = getattr(item.spectrum, name)
+                assert np.allclose(got, want, rtol=1e-10, atol=1e-10 * np.abs(want).max())
             checked += 1
     assert checked >= 3
 

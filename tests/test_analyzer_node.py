@@ -181,3 +181,37 @@ def test_the_analyzer_is_spun_by_the_events_executor(ros_node):
         ex.shutdown()
     with pytest.raises(ValueError, match="unknown executor"):
         make_executor("multi")
+
+
+def test_an_output_reaches_a_subscriber_that_joins_mid_stream(ros_node):
+    """Outputs are made only while someone subscribes (ros_common.LazyOutput): once a
+    subscription has matched, every report reaches it, one message per report with the
+    report's value (case 2 runs at 100 Hz, Table 1), as when the topic was always published."""
+    from rotor_sim.nodes.analyzer_node import SCALARS, AnalyzerNode
+    from rotor_sim.rig_topics import block_messages
+    from rotor_sim.simulator_config import SimulatorConfig
+
+    stream = SimulatorConfig.from_flat(2, "uncavitated", {}).make_stream()
+    blocks = [dict(block_messages(stream, stream.next_block()))["disc"] for _ in range(60)]
+    ns = unique_ns("lazy")
+    node = AnalyzerNode(namespace=ns)
+    got = []
+    try:
+        st = node.planes["disc"]
+        speed = st.pub_scalar[SCALARS.index("speed")]
+        for data in blocks[:30]:  # the first window and five reports more, nobody listening
+            node._on_block("disc", data)
+        assert speed.listened() == 0 and st.analyzer.reports == 6
+        sub = ros_node.create_subscription(Float64, f"{ns}/analysis/disc/speed", got.append, 100)
+        assert spin_until(ros_node, lambda: speed.listened() > 0, 10)
+        for data in blocks[30:]:
+            node._on_block("disc", data)
+        node.close()  # what is queued
+        assert st.analyzer.reports == 21
+        assert spin_until(ros_node, lambda: len(got) >= 15, 10)
+        spin_until(ros_node, lambda: False, 0.3)  # and no more than that
+        assert len(got) == 15
+        assert all(m.data == pytest.approx(100.0, rel=1e-6) for m in got)
+        ros_node.destroy_subscription(sub)
+    finally:
+        node.destroy_node()

@@ -101,27 +101,6 @@ def test_cached_statuses_decode_at_every_alignment(frame_id):
         ] == [(lv, n, m, h, tuple(v)) for lv, n, m, h, v in sts]
 
 
-def test_order_vectors_are_numpys_complex_arithmetic():
-    """(dot - m swc) / sw and 2 v as numpy computes them, signed zeros and tiny values too."""
-    from rotor_sim.analysis import _order_vector, _twice
-
-    rng = np.random.default_rng(3)
-    special = [0.0, -0.0, 5e-324, -1e-300, 1.5, -2.25]
-    for i in range(20000):
-        if i < 3000:
-            parts = [special[k] for k in rng.integers(len(special), size=4)]
-        else:
-            parts = list(rng.standard_normal(4) * 10.0 ** rng.integers(-12, 3, 4))
-        dot, m_swc = np.complex128(complex(*parts[:2])), complex(*parts[2:])
-        sw = 5000.0 if i % 3 == 0 else float(rng.uniform(1.0, 1e4))
-        v = (dot - m_swc) / sw
-        for want, got in ((v, _order_vector(dot, m_swc, sw)), (2.0 * v, _twice(complex(v)))):
-            assert (
-                np.array([want]).view(np.uint64).tolist()
-                == np.array([got]).view(np.uint64).tolist()
-            )
-
-
 def test_lags_are_numpys_degrees_and_remainder():
     from rotor_sim.analysis import _lags_deg
 
@@ -159,80 +138,6 @@ def test_harmonic_lines_are_those_of_the_spectrum_arrays():
         spec = full_spectrum(*rng.standard_normal((2, n)), FS)
         for speed in [1e-3, 10.0, 4999.0, 1e5, *rng.uniform(0.1, 6000.0, 100)]:
             assert harmonic_lines(spec, speed) == plain(spec, speed)
-
-
-def _projection(s: np.ndarray, order: int, phase: np.ndarray) -> complex:
-    """The Hann-weighted keyphasor projection, written out: sum w (s - mean s) e^(-i order phase)
-    over sum w, with the periodic Hann window w."""
-    k = np.arange(len(s))
-    w = 0.5 - 0.5 * np.cos(2 * np.pi * k / len(s))
-    return complex(np.sum(w * (s - s.mean()) * np.exp(-1j * order * phase)) / np.sum(w))
-
-
-def test_moments_are_the_hann_weighted_keyphasor_projections():
-    """The one-pass sums of _moments, in no fixed order, are the projections' plain formula to
-    1e-12 (rounding); the means and extremes are numpy's exactly."""
-    from rotor_sim.analysis import _moments
-
-    rng = np.random.default_rng(6)
-    for n in (8, 999, 3000, 10000):
-        # a drifting speed (a fractional number of turns) and a 1X, a 2X, an offset and noise
-        # in every signal: each vector is well above its rounding
-        phase = np.cumsum(rng.uniform(0.05, 0.15, n))
-
-        def signal():
-            (a1, a2), (b1, b2) = rng.uniform(0.5, 2.0, 2) * 1e-5, rng.uniform(0, 2 * np.pi, 2)
-            return (
-                a1 * np.cos(phase - b1)
-                + a2 * np.cos(2 * phase - b2)
-                + rng.uniform(-3e-5, 3e-5)
-                + 1e-7 * rng.standard_normal(n)
-            )
-
-        x, y, h, v = signal(), signal(), signal(), signal()
-        z, r2 = h + 1j * v, h * h + v * v
-        mom = _moments(x, y, z, np.exp(-1j * phase), r2)
-        want = {
-            "v1x": 2 * _projection(x, 1, phase),
-            "v1y": 2 * _projection(y, 1, phase),
-            "v2x": 2 * _projection(x, 2, phase),
-            "v2y": 2 * _projection(y, 2, phase),
-            "forward_1x": abs(_projection(z, 1, phase)),
-            "backward_1x": abs(_projection(z, -1, phase)),
-        }
-        for name, value in want.items():
-            assert abs(getattr(mom, name) - value) <= 1e-12 * abs(value), (n, name)
-        assert (mom.mean_x, mom.mean_y, mom.mean_h, mom.mean_v) == (
-            x.mean(),
-            y.mean(),
-            h.mean(),
-            v.mean(),
-        )
-        assert (mom.pk_pk_x, mom.pk_pk_y, mom.r2_max) == (np.ptp(x), np.ptp(y), r2.max())
-        assert np.isnan(_moments(x, y, z, np.exp(-1j * phase), None).r2_max)
-
-
-def test_moments_of_whole_turns_are_the_components():
-    """At constant speed over whole turns the Hann-weighted projections have no leakage: a real
-    A cos(m phase - b) gives A e^(-i b), an orbit r e^(i phase) + q e^(-i phase) gives forward r
-    and backward q (theory, to rounding)."""
-    from rotor_sim.analysis import _moments
-
-    n = 10000
-    phase = 2 * np.pi * 37 * np.arange(n) / n  # 37 turns
-    x = 3e-5 * np.cos(phase - 0.4) + 1e-6 * np.cos(2 * phase - 2.5) + 5e-5
-    y = 2e-5 * np.cos(phase + 1.1) + 4e-6 * np.cos(2 * phase + 0.3) - 1e-5
-    z = 2e-5 * np.exp(1j * phase) + 7e-6 * np.exp(-1j * (phase - 0.9)) + (1e-5 - 2e-5j)
-    mom = _moments(x, y, z, np.exp(-1j * phase), None)
-    for got, want in (
-        (mom.v1x, 3e-5 * np.exp(-0.4j)),
-        (mom.v2x, 1e-6 * np.exp(-2.5j)),
-        (mom.v1y, 2e-5 * np.exp(1.1j)),
-        (mom.v2y, 4e-6 * np.exp(0.3j)),
-        (mom.forward_1x, 2e-5),
-        (mom.backward_1x, 7e-6),
-    ):
-        assert abs(got - want) <= 1e-12 * abs(want)
 
 
 def test_carrier_is_numpys_complex_exp():
@@ -285,3 +190,41 @@ def test_samples_written_in_place_read_as_appended(sizes):
         assert a.size == b.size
         for name in ("t", "z"):
             assert np.array_equal(a.view(name), b.view(name))
+
+
+@pytest.mark.parametrize("first", [True, False])
+def test_block_columns_are_the_numpy_expressions_bit_for_bit(first):
+    """_block_columns writes what its docstring's numpy expressions give, to the bit: the shaft
+    angle from phase steps wrapped by np.mod (steps of every size: within one turn, up to two,
+    far beyond), the orbit, r2 and the carrier, at slots i and i + cap of a ring."""
+    from rotor_sim.analysis import _block_columns
+
+    rng = np.random.default_rng(11)
+    n, cap, at, angle, phase = 600, 1000, 700, 12.5, 0.3
+    t = np.arange(n) / FS
+    x, y = rng.standard_normal((2, n)) * 1e-5
+    steps = np.concatenate(
+        [
+            rng.uniform(-np.pi, np.pi, 200),
+            rng.uniform(-4 * np.pi, 4 * np.pi, 200),
+            rng.uniform(-1e3, 1e3, 190),
+            [np.pi, -np.pi, 3 * np.pi, -3 * np.pi, 0.0, 2 * np.pi, -2 * np.pi, 1e-300, 5.0, 7.0],
+        ]
+    )
+    p = np.cumsum(steps)
+    ax, ay, bx, by = 0.70710678, 0.70710678, -0.70710678, 0.70710678
+    axes = (ax, ay, -bx, by, ax * by - ay * bx)
+    real, cplx = np.zeros((5, 2 * cap)), np.zeros((2, 2 * cap), dtype=complex)
+    last = _block_columns(t, 3.25, x, y, p, first, phase, angle, axes, real, cplx, at, cap)
+    prev = np.concatenate([[p[0] if first else phase], p[:-1]])
+    u = np.cumsum(np.mod((p - prev) + np.pi, 2 * np.pi) - np.pi) + angle
+    h = (by * x - ay * y) / axes[4]
+    v = (-bx * x + ax * y) / axes[4]
+    want_real = [t + 3.25, u, h * h + v * v, x, y]
+    want_cplx = [np.exp(-1j * p), h + 1j * v]
+    j = (at + np.arange(n)) % cap
+    for got, want in ((real, want_real), (cplx, want_cplx)):
+        for row, w in zip(got, want):
+            for slots in (j, j + cap):
+                assert row[slots].tobytes() == np.asarray(w).tobytes()
+    assert last == u[-1]

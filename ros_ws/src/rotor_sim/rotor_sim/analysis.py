@@ -24,8 +24,9 @@ from .blocks import ProbeBlock
 from .continuity import StreamContinuity, Verdict, digest_step, sample_digest
 from .detectors import Detection, DetectorBank, DetectorConfig
 from .errors import ParameterError
+from .moments import Moments, WindowSums, window_moments
 from .probe import axis, probes_to_xy
-from .spectrum import FullSpectrum, _hann, full_spectrum, interpolate_peak
+from .spectrum import FullSpectrum, full_spectrum, interpolate_peak
 
 log = logging.getLogger(__name__)
 
@@ -243,7 +244,7 @@ def window_features(
     else:
         speed = running_speed(t, phase)
     carrier = np.exp(-1j * phase) if carrier is None else carrier
-    mom = _moments(x, y, hx + 1j * hy, carrier, hx * hx + hy * hy if cfg.clearance else None)
+    mom = window_moments(x, y, hx + 1j * hy, carrier, hx * hx + hy * hy if cfg.clearance else None)
     spec = full_spectrum(hx, hy, sample_rate, mean=(mom.mean_h, mom.mean_v))
     return _features(float(t[-1]), speed, mom, spec, cfg), spec
 
@@ -253,171 +254,8 @@ def _unwrapped_speed(t: np.ndarray, unwrapped: np.ndarray) -> float:
     return float((unwrapped[-1] - unwrapped[0]) / (t[-1] - t[0]) / (2 * math.pi))
 
 
-@dataclass(frozen=True)
-class _Moments:
-    """What the features of a window take from its samples besides the spectrum (SI).
-
-    Attributes
-    ----------
-    mean_x, mean_y : float
-        Mean probe readings, m.
-    mean_h, mean_v : float
-        Mean horizontal and vertical position (the centreline), m.
-    v1x, v1y, v2x, v2y : complex
-        1X and 2X vectors of the probes (:class:`~rotor_sim.spectrum.KeyphasorProjection`), m.
-    forward_1x, backward_1x : float
-        Forward and backward 1X amplitude of the orbit ``h + i v``, m.
-    pk_pk_x, pk_pk_y : float
-        Peak-to-peak probe readings, m.
-    r2_max : float
-        Largest ``h^2 + v^2``, m^2 (NaN when not needed: no clearance).
-    """
-
-    mean_x: float
-    mean_y: float
-    mean_h: float
-    mean_v: float
-    v1x: complex
-    v1y: complex
-    v2x: complex
-    v2y: complex
-    forward_1x: float
-    backward_1x: float
-    pk_pk_x: float
-    pk_pk_y: float
-    r2_max: float
-
-
-def _mean(a: np.ndarray) -> float:
-    # what ndarray.mean() computes (the same pairwise sum, divided by the count), without its
-    # Python-level overhead
-    return float(np.add.reduce(a) / a.shape[0])
-
-
-# reassoc lets LLVM split each sum over vector lanes (SIMD: a third of the time of the sums in
-# sample order) and contract fuses multiply-adds: both change rounding only.  These sums have no
-# bits to keep (numpy's were BLAS dot products); the means and extremes, which do, stay numpy's.
-@njit(cache=True, fastmath={"reassoc", "contract"})
-def _projections(x, y, z, c, w):
-    """The weighted sums of the keyphasor projections of :func:`_moments`, in one pass.
-
-    With ``a = w c`` and ``b = w c^2`` (the Hann-weighted carriers of orders 1 and 2): ``sum(a)``,
-    ``sum(b)``, ``sum(x a)``, ``sum(y a)``, ``sum(x b)``, ``sum(y b)`` and ``sum(z a)``, complex.
-    One pass over the window instead of numpy's eight (a product, a sum, five dot products, each a
-    trip through memory).
-
-    Parameters
-    ----------
-    x, y : ndarray of float
-        Probe readings, m.
-    z : ndarray of complex
-        The orbit ``h + i v``, m.
-    c : ndarray of complex
-        Carrier ``exp(-i phase)``.
-    w : ndarray of float
-        Hann window (:func:`~rotor_sim.spectrum.hann`).
-    """
-    s1r = s1i = s2r = s2i = 0.0
-    x1r = x1i = y1r = y1i = x2r = x2i = y2r = y2i = zr = zi = 0.0
-    for i in range(c.size):
-        cr, ci = c[i].real, c[i].imag
-        ar, ai = w[i] * cr, w[i] * ci
-        br, bi = ar * cr - ai * ci, ar * ci + ai * cr
-        s1r += ar
-        s1i += ai
-        s2r += br
-        s2i += bi
-        xi, yi = x[i], y[i]
-        x1r += xi * ar
-        x1i += xi * ai
-        y1r += yi * ar
-        y1i += yi * ai
-        x2r += xi * br
-        x2i += xi * bi
-        y2r += yi * br
-        y2i += yi * bi
-        h, v = z[i].real, z[i].imag
-        zr += h * ar - v * ai
-        zi += h * ai + v * ar
-    return (
-        complex(s1r, s1i),
-        complex(s2r, s2i),
-        complex(x1r, x1i),
-        complex(y1r, y1i),
-        complex(x2r, x2i),
-        complex(y2r, y2i),
-        complex(zr, zi),
-    )
-
-
-def _moments(
-    x: np.ndarray, y: np.ndarray, z: np.ndarray, carrier: np.ndarray, r2: np.ndarray | None
-) -> _Moments:
-    """The :class:`_Moments` of one window.
-
-    Parameters
-    ----------
-    x, y : ndarray of float
-        Probe readings, m.
-    z : ndarray of complex
-        The orbit ``h + i v`` (horizontal + i vertical position), m.
-    carrier : ndarray of complex
-        ``exp(-i phase)`` of the keyphasor phase.
-    r2 : ndarray or None
-        ``h^2 + v^2``, m^2; None when not needed (no clearance).
-    """
-    w, sw, wz = _hann(len(carrier))
-    mean_x, mean_y = _mean(x), _mean(y)
-    mh, mv = _mean(z.real), _mean(z.imag)
-    zmean = complex(mh, mv)
-    s1, s2, x1, y1, x2, y2, zf = _projections(x, y, z, carrier, w)
-    # The backward 1X by numpy's operations, as before (KeyphasorProjection's): for a near-circular
-    # orbit it is a small difference of large sums, its last ~8 digits rounding, and only the same
-    # operations give the same value.
-    wc1 = carrier * wz
-    sc = complex(wc1.sum())
-    # numpy's SIMD max and min (exact: any order gives the same extremes)
-    hi, lo = np.maximum.reduce, np.minimum.reduce
-    # KeyphasorProjection(carrier).vector(s, order, mean=...) of each signal:
-    # sum(w (s - mean s) c^order) = sum(s w c^order) - mean(s) sum(w c^order)
-    return _Moments(
-        mean_x=mean_x,
-        mean_y=mean_y,
-        mean_h=mh,
-        mean_v=mv,
-        v1x=_twice(_order_vector(x1, mean_x * s1, sw)),
-        v1y=_twice(_order_vector(y1, mean_y * s1, sw)),
-        v2x=_twice(_order_vector(x2, mean_x * s2, sw)),
-        v2y=_twice(_order_vector(y2, mean_y * s2, sw)),
-        # forward/backward 1X from the horizontal/vertical orbit
-        forward_1x=abs(_order_vector(zf, zmean * s1, sw)),
-        backward_1x=abs(_order_vector(np.vdot(wc1, z), zmean * sc.conjugate(), sw)),
-        pk_pk_x=float(hi(x) - lo(x)),  # np.ptp
-        pk_pk_y=float(hi(y) - lo(y)),
-        r2_max=float("nan") if r2 is None else float(hi(r2)),
-    )
-
-
-def _order_vector(dot: complex, m_swc: complex, sw: float) -> complex:
-    """``complex((dot - m_swc) / sw)`` as numpy computes it for a complex ``dot`` and a float
-    ``sw > 0`` (:meth:`KeyphasorProjection.vector`): the difference, then numpy's complex
-    division by ``sw + 0j`` (Smith's: ``rat = 0 / sw``, times ``1 / (sw + 0 rat)``).
-    """
-    d = complex(dot) - m_swc
-    r, i = d.real, d.imag
-    rat = 0.0 / sw
-    scl = 1.0 / (sw + 0.0 * rat)
-    return complex((r + i * rat) * scl, (i - r * rat) * scl)
-
-
-def _twice(v: complex) -> complex:
-    """``2.0 * v`` as numpy multiplies a complex by ``2.0 + 0j``."""
-    r, i = v.real, v.imag
-    return complex(r * 2.0 - i * 0.0, r * 0.0 + i * 2.0)
-
-
 def _features(
-    t_end: float, speed: float, mom: _Moments, spec: FullSpectrum, cfg: AnalysisConfig
+    t_end: float, speed: float, mom: Moments, spec: FullSpectrum, cfg: AnalysisConfig
 ) -> Features:
     """The :class:`Features` of a window ending at ``t_end`` (s) at ``speed`` (Hz)."""
     mx, my = mom.mean_h, mom.mean_v
@@ -697,7 +535,15 @@ def _block_columns(t, t_abs, x, y, p, first, phase, angle, axes, real, cplx, at,
         else:
             prev = phase
         w = (q - prev) + math.pi
-        r = np.fmod(w, two_pi)  # numpy's floating remainder (npy_divmod)
+        # numpy's floating remainder (npy_divmod): fmod, which is exact, so where it is plain
+        # (|w| < 2 pi: w itself; 2 pi <= w < 4 pi: w - 2 pi, exact by Sterbenz's lemma) the
+        # same bits without the library call (a third of this loop's time)
+        if -two_pi < w < two_pi:
+            r = w
+        elif two_pi <= w < 2.0 * two_pi:
+            r = w - two_pi
+        else:
+            r = np.fmod(w, two_pi)
         if r != 0.0:
             if r < 0.0:
                 r += two_pi
@@ -740,6 +586,9 @@ _RING_COLUMNS = {
     "z": complex,
 }
 
+#: The columns :class:`~rotor_sim.moments.WindowSums` sums, in its order.
+_SUMMED = ("x", "y", "z", "c", "r2")
+
 #: Highest sample rate a stream may claim, Hz (10 MHz: beyond any proximity-probe DAQ).
 MAX_SAMPLE_RATE = 1e7
 #: Most samples one window may hold (memory is bounded by this, not by the rate a stream claims).
@@ -773,6 +622,7 @@ class PlaneAnalyzer:
 
     def _clear(self) -> None:
         self._ring: RollingWindow | None = None
+        self._sums: WindowSums | None = None  # made with the ring
         # accepted blocks (t, x, y, phase) not yet in the window: a block's per-sample columns are
         # computed when a report needs them, for all pending blocks at once
         self._pending: list[tuple] = []
@@ -965,6 +815,7 @@ class PlaneAnalyzer:
         cap = self.window_samples
         if self._ring is None or self._ring.cap != cap:
             self._ring = RollingWindow(cap, _RING_COLUMNS)
+            self._sums = WindowSums(cap, self.hop_samples)
         ring = self._ring
         real, cplx = ring.buffers  # the groups: t, u, r2, x, y and c, z
         at = ring.write_at
@@ -980,6 +831,8 @@ class PlaneAnalyzer:
             first, phase = False, float(p[-1])
         self._last_angle, self._last_phase = float(angle), phase
         ring.advance(m)
+        # each sample summed once, as it enters the window (rotor_sim.moments)
+        self._sums.add(ring.views(_SUMMED), m)
 
     def _maybe_report(self) -> Iterator[WindowReport]:
         n, hop = self.window_samples, self.hop_samples
@@ -990,7 +843,7 @@ class PlaneAnalyzer:
         new_samples, self._since = self._since, 0
         t, u, r2, x, y, c, z = self._ring.views(_RING_COLUMNS)
         speed = self.cfg.speed if self.cfg.speed is not None else _unwrapped_speed(t, u)
-        mom = _moments(x, y, z, c, r2 if self.cfg.clearance else None)
+        mom = self._sums.moments((x, y, z, c, r2))
         spec = full_spectrum(z.real, z.imag, self.sample_rate, mean=(mom.mean_h, mom.mean_v), z=z)
         feats = _features(float(t[-1]), speed, mom, spec, self.cfg)
         gaps = (mom.mean_x, mom.mean_y)

@@ -78,8 +78,8 @@ class AnalyzerNode(RotorSimNode):
     NODE_NAME = "analyzer"
     EXECUTOR = "events"
 
-    def __init__(self) -> None:
-        super().__init__()
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)  # rclpy Node options (namespace=...), for embedding and tests
         # fixed for the node's life; asked of rclpy once, not for every status
         self._hw = self.get_fully_qualified_name()
         self._prefix = f"{self.get_name()}: "
@@ -135,18 +135,20 @@ class AnalyzerNode(RotorSimNode):
             st.sub = self.create_subscription(
                 PointCloud2, f"probes/{p}", lambda m, p=p: self._on_block(p, m), qos, raw=True
             )
-            st.pub_spec = rc.raw_publish(
-                rc.quiet_publisher(self, PointCloud2, f"analysis/{p}/spectrum", rc.STATE_QOS)
-            )
-            # the serialized outputs go straight to rclpy's publish of bytes (rc.raw_publish)
-            st.pub_state = rc.raw_publish(
-                rc.quiet_publisher(self, String, f"analysis/{p}/state", rc.STATE_QOS)
-            )
-            st.pub_detections = rc.raw_publish(
-                rc.quiet_publisher(self, DiagnosticArray, f"analysis/{p}/detections", rc.STATE_QOS)
+            # outputs made only while someone subscribes (rc.LazyOutput: no message anyone gets
+            # is lost); serialized, straight to rclpy's publish of bytes
+            st.pub_spec, st.pub_state, st.pub_detections = (
+                rc.LazyOutput.of(
+                    rc.quiet_publisher(self, kind, f"analysis/{p}/{name}", rc.STATE_QOS)
+                )
+                for kind, name in (
+                    (PointCloud2, "spectrum"),
+                    (String, "state"),
+                    (DiagnosticArray, "detections"),
+                )
             )
             st.pub_scalar = [  # in the order of SCALARS
-                rc.raw_publish(
+                rc.LazyOutput.of(
                     rc.quiet_publisher(self, Float64, f"analysis/{p}/{n}", rc.STATE_QOS)
                 )
                 for n in SCALARS
@@ -247,27 +249,22 @@ class AnalyzerNode(RotorSimNode):
             self.spectrum_period
             and f.t_end - st.last_spectrum >= self.spectrum_period - 0.5 / self.cfg.update_rate
         ):
-            st.last_spectrum = f.t_end
-            spec = rep.spectrum
-            cols = (
-                spec.frequency,
-                spec.forward,
-                spec.backward,
-                spec.normalized_power("x"),
-                spec.normalized_power("y"),
-            )
-            data = np.ascontiguousarray(np.column_stack(cols), dtype="<f8").tobytes()
-            st.pub_spec(
-                msgencode.float64_cloud(stamp, frame, SPECTRUM_FIELDS, data, len(spec.frequency))
-            )
-        for publish, value in zip(st.pub_scalar, _scalars(f)):
-            if math.isfinite(value):  # never publish NaN (e.g. eccentricity without a clearance)
-                publish(msgencode.float64(value))
-        st.pub_state(msgencode.string(rep.state.value))
+            st.last_spectrum = f.t_end  # the cadence holds whether or not anyone listens
+            if st.pub_spec.listened():
+                st.pub_spec.publish(_spectrum_message(stamp, frame, rep.spectrum))
+        for out, value in zip(st.pub_scalar, _scalars(f)):
+            # never publish NaN (e.g. eccentricity without a clearance)
+            if math.isfinite(value) and out.listened():
+                out.publish(msgencode.float64(value))
+        if st.pub_state.listened():
+            st.pub_state.publish(msgencode.string(rep.state.value))
         det = rep.detection
         detector_states = tuple(s.state for s in det.statuses) + det.claims
-        # the window's detector statuses, stamped at the window's end (stream time)
-        st.pub_detections(msgencode.diagnostic_array(stamp, self._detector_statuses(plane, det)))
+        if st.pub_detections.listened():
+            # the window's detector statuses, stamped at the window's end (stream time)
+            st.pub_detections.publish(
+                msgencode.diagnostic_array(stamp, self._detector_statuses(plane, det))
+            )
         if detector_states != st.detector_states:
             st.detector_states = detector_states
             self._publish_status(plane)
@@ -356,6 +353,19 @@ class AnalyzerNode(RotorSimNode):
         if st.report is not None and st.report.detection is not None and not st.stale:
             statuses += self._detector_statuses(plane, st.report.detection)
         self.pub_diag(msgencode.diagnostic_array(self.get_clock().now().nanoseconds, statuses))
+
+
+def _spectrum_message(stamp: int, frame: str, spec) -> bytes:
+    """The serialized PointCloud2 of a full spectrum (:data:`SPECTRUM_FIELDS`)."""
+    cols = (
+        spec.frequency,
+        spec.forward,
+        spec.backward,
+        spec.normalized_power("x"),
+        spec.normalized_power("y"),
+    )
+    data = np.ascontiguousarray(np.column_stack(cols), dtype="<f8").tobytes()
+    return msgencode.float64_cloud(stamp, frame, SPECTRUM_FIELDS, data, len(spec.frequency))
 
 
 class _StatusNames(dict):

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable
 
 import rclpy
 from builtin_interfaces.msg import Time
@@ -111,6 +111,35 @@ def raw_publish(pub):
     """
     handle = getattr(pub, "handle", None)
     return getattr(handle, "publish_raw", None) or pub.publish
+
+
+@dataclass(frozen=True)
+class LazyOutput:
+    """An output topic whose messages are made only while someone subscribes.
+
+    For a volatile topic (all the analyzer's outputs) this loses no message anyone gets: a
+    message reaches only the subscriptions matched when it is published, and :attr:`listened`
+    asks DDS for exactly those, just before.  A subscriber that joins at any moment receives
+    every message from then on, as before.
+
+    Attributes
+    ----------
+    publish : callable
+        Publishes serialized bytes (:func:`raw_publish`).
+    listened : callable
+        The number of subscriptions matched now (rclpy's publisher handle, without its
+        ``with handle`` wrapper; the publisher must outlive this object).
+    """
+
+    publish: Callable[[bytes], None]
+    listened: Callable[[], int]
+
+    @classmethod
+    def of(cls, pub) -> "LazyOutput":
+        """The lazy output of an rclpy publisher."""
+        handle = getattr(pub, "handle", None)
+        count = getattr(handle, "get_subscription_count", None) or pub.get_subscription_count
+        return cls(raw_publish(pub), count)
 
 
 # -- parameters ---------------------------------------------------------------
