@@ -272,7 +272,9 @@ def test_rolling_analyzer_equals_window_features(block_samples):
 
 
 def test_full_spectrum_equals_its_textbook_form():
-    """The in-place transform, the lazy x/y spectra and the shared bin frequencies."""
+    """The in-place transform, the lazy x/y spectra and the shared bin frequencies; the
+    magnitudes are sqrt(re^2 + im^2): each rounding (squares, sum, root) within half an ulp, so
+    within two ulps of numpy's SIMD abs."""
     rng = np.random.default_rng(11)
     for n in (8, 777, 2000):
         x, y = rng.standard_normal(n), rng.standard_normal(n)
@@ -282,8 +284,8 @@ def test_full_spectrum_equals_its_textbook_form():
         zm = np.conj(np.concatenate((z[:1], z[:0:-1]))[:nh])
         spec = full_spectrum(x, y, FS)
         assert np.array_equal(spec.frequency, np.arange(nh) * (FS / n))
-        assert np.array_equal(spec.forward, np.abs(z[:nh]))
-        assert np.array_equal(spec.backward, np.abs(zm))
+        np.testing.assert_array_max_ulp(spec.forward, np.abs(z[:nh]), maxulp=2)
+        np.testing.assert_array_max_ulp(spec.backward, np.abs(zm), maxulp=2)
         xs, ys = np.abs(z[:nh] + zm), np.abs(z[:nh] - zm)
         xs[0] *= 0.5
         ys[0] *= 0.5

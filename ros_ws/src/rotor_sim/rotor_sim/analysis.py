@@ -14,7 +14,7 @@ from __future__ import annotations
 import enum
 import logging
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Iterator
 
 import numpy as np
@@ -165,7 +165,11 @@ class Features:
 
     def as_dict(self) -> dict:
         """The features as a plain ``{name: value}`` dict (SI units, phases in deg)."""
-        return asdict(self)
+        # every field is a number: dataclasses.asdict's recursive copy would only cost time
+        return {name: getattr(self, name) for name in _FEATURE_NAMES}
+
+
+_FEATURE_NAMES = tuple(f.name for f in fields(Features))
 
 
 class Level(enum.IntEnum):
