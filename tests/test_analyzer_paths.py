@@ -102,16 +102,19 @@ def test_cached_statuses_decode_at_every_alignment(frame_id):
 
 
 def test_lags_are_numpys_degrees_and_remainder():
+    """_lags_deg is np.degrees(-np.angle(v)) % 360 to rounding (the C library's atan2 and
+    numpy's SIMD arctan2 may differ in the last bit), in [0, 360), and exact on the axes and
+    signed zeros, where both are exact."""
     from rotor_sim.analysis import _lags_deg
 
     rng = np.random.default_rng(4)
     vs = [complex(a, b) for a, b in rng.standard_normal((500, 2)) * 1e-5]
-    vs += [0j, complex(-0.0, 0.0), complex(-1.0, -0.0), complex(-1.0, 0.0), 1j, -1j]
-    want = (np.degrees(-np.angle(np.array(vs))) % 360.0).tolist()
-    assert (
-        np.array(_lags_deg(*vs)).view(np.uint64).tolist()
-        == np.array(want).view(np.uint64).tolist()
-    )
+    got, want = np.array(_lags_deg(*vs)), np.degrees(-np.angle(np.array(vs))) % 360.0
+    assert np.all((got >= 0) & (got < 360))
+    assert np.all(np.abs((got - want + 180.0) % 360.0 - 180.0) <= 1e-12)
+    special = [0j, complex(-0.0, 0.0), complex(-1.0, -0.0), complex(-1.0, 0.0), 1j, -1j, 1 + 0j]
+    want = (np.degrees(-np.angle(np.array(special))) % 360.0).tolist()
+    assert _lags_deg(*special) == want == [0.0, 180.0, 180.0, 180.0, 270.0, 90.0, 0.0]
 
 
 def test_harmonic_lines_are_those_of_the_spectrum_arrays():

@@ -210,10 +210,11 @@ _DEG = 180.0 / math.pi
 def _lags_deg(*vs: complex) -> list[float]:
     """The phase lag of each vector, deg in [0, 360): ``-angle(v)``.
 
-    ``np.degrees(-np.angle(vs)) % 360`` with one numpy call (the angles: numpy's arctan2); the
-    rest by the same operations on floats (``%`` is numpy's floor remainder on floats).
+    ``np.degrees(-np.angle(vs)) % 360`` by the same operations on floats: numpy's angle is the
+    C library's ``atan2(im, re)``, as ``math.atan2`` is, and ``%`` is numpy's floor remainder
+    on floats (no arrays: a tenth of the time for four vectors).
     """
-    return [((-a) * _DEG) % 360.0 for a in np.angle(np.array(vs)).tolist()]
+    return [((-math.atan2(v.imag, v.real)) * _DEG) % 360.0 for v in vs]
 
 
 def running_speed(t: np.ndarray, phase: np.ndarray) -> float:
@@ -405,6 +406,11 @@ class RollingWindow:
             for buf, (_, names) in zip(self._bufs, self.groups)
             for i, name in enumerate(names)
         }
+        self._read_only = {}
+        for name, (buf, i) in self._row.items():
+            row = buf[i].view()
+            row.flags.writeable = False
+            self._read_only[name] = row
 
     def append(self, **columns: np.ndarray) -> None:
         """Add samples (every column the same length)."""
@@ -455,13 +461,8 @@ class RollingWindow:
         """:meth:`view` of each of ``names``."""
         start = (self._w - self.size) % self.cap
         stop = start + self.size
-        out = []
-        for name in names:
-            buf, row = self._row[name]
-            v = buf[row, start:stop]
-            v.flags.writeable = False
-            out.append(v)
-        return out
+        # slices of read-only rows are read-only (setting the flag on each view costs more)
+        return [self._read_only[name][start:stop] for name in names]
 
 
 @njit(cache=True)

@@ -43,6 +43,7 @@ alone ``bearing_wear``; and the whirl states ``oil_whirl`` / ``oil_whip`` claim 
 
 from __future__ import annotations
 
+import cmath
 import math
 from dataclasses import dataclass, field
 
@@ -354,8 +355,9 @@ class DetectorBank:
         gap_x, gap_y = (float(np.mean(x)), float(np.mean(y))) if gaps is None else gaps
         reverse, harm = harmonic_lines(spec, feats.speed) if feats.speed > 0 else (0.0, 0.0)
         return {
-            "v1x": feats.amp_1x_x * np.exp(-1j * math.radians(feats.phase_1x_x)),
-            "v1y": feats.amp_1x_y * np.exp(-1j * math.radians(feats.phase_1x_y)),
+            # the 1X vectors from the amplitude and the phase lag (cmath: no numpy scalars)
+            "v1x": cmath.rect(feats.amp_1x_x, -math.radians(feats.phase_1x_x)),
+            "v1y": cmath.rect(feats.amp_1x_y, -math.radians(feats.phase_1x_y)),
             "a2x": feats.amp_2x_x,
             "a2y": feats.amp_2x_y,
             "reverse": reverse,
