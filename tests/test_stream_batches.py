@@ -135,17 +135,70 @@ def test_batch_messages_are_the_single_block_messages(name, sc):
         assert runs > 0  # the batch path was taken
 
 
+@pytest.mark.parametrize(
+    "name,sc", list(scenarios()), ids=lambda v: v if isinstance(v, str) else ""
+)
+def test_next_batch_columns_are_next_blocks(name, sc):
+    # RigStream.next_batch gives a batch's leading like blocks as columns (no RigBlock each)
+    # and rig_topics.batch_columns their messages: every value, every stream counter and every
+    # message row must be next_blocks' and block_messages' for the same blocks
+    from rotor_sim import rig_topics
+
+    cfg = config(sc)
+    a, b = cfg.make_stream(), cfg.make_stream()
+    end = int(round(cfg.duration * 1e9))
+    in_columns = 0
+    while a.time_ns < end:
+        want = a.next_blocks(20, end)
+        cols, blocks = b.next_batch(20, end)
+        state = (a.time_ns, a.samples_emitted, a.blocks_emitted, a.error is None)
+        assert (b.time_ns, b.samples_emitted, b.blocks_emitted, b.error is None) == state
+        if not want:
+            assert cols is None and not blocks
+            break
+        k = 0 if cols is None else len(cols)
+        assert [fingerprint(x) for x in blocks] == [fingerprint(x) for x in want[k:]]
+        if cols is None:
+            continue
+        in_columns += k
+        n = cols.samples
+        for i, w in enumerate(want[:k]):
+            assert not w.edges and w.error is None and w.samples == n
+            assert [e.name for e in cols.active] == [e.name for e in w.active]
+            assert (int(cols.stamp_ns[i]), int(cols.last_ns[i]), int(cols.end_ns[i])) == (
+                w.stamp_ns,
+                w.last_ns,
+                w.end_ns,
+            )
+            assert (float(cols.theta[i]), float(cols.omega[i])) == (w.theta, w.omega)
+            assert list(cols.points) == list(w.planes)
+            for plane, pts in cols.points.items():
+                assert w.planes[plane].stamp_ns == w.stamp_ns
+                assert pts[i * n : (i + 1) * n].tobytes() == w.planes[plane].points.tobytes()
+        rows = [
+            [c[j].tobytes() for c in columns]
+            for keys, columns, end_ns in rig_topics.batch_columns(b, cols, align=4)
+            for j in range(len(end_ns))
+        ]
+        assert len(rows) == k
+        for row, w in zip(rows, want[:k]):
+            assert row == [data for _, data in rig_topics.block_messages(a, w, align=4)]
+    if name in ("healthy_noisy", "fouling", "crack", "wall"):
+        assert in_columns > 0  # the columns were taken
+
+
 @pytest.mark.parametrize("name", ["blade_loss", "probe_faults", "rub"])
 def test_offline_bag_is_the_same_without_the_batch_path(name, tmp_path, monkeypatch):
     # the whole bag through rig_bag's columns (array rows, McapWriter.add_columns) and through
     # the message-by-message path only: the same files, byte for byte
     from rotor_sim import rig_bag
+    from rotor_sim.stream import RigStream
 
     sc = load(name)
     cfg = config(dataclasses.replace(sc, duration=min(sc.duration, 12.0)))
     columns, messages = tmp_path / "columns" / "bag", tmp_path / "messages" / "bag"
     rig_bag.write_bag(cfg, columns, compression="none", chunk_size=300_000)
-    monkeypatch.setattr(rig_bag, "like_runs", lambda blocks: ([b] for b in blocks))
+    monkeypatch.setattr(RigStream, "next_batch", lambda s, *a: (None, s.next_blocks(*a)))
     rig_bag.write_bag(cfg, messages, compression="none", chunk_size=300_000)
     files = sorted(p.name for p in messages.iterdir())
     assert files == sorted(p.name for p in columns.iterdir()) and len(files) == 2

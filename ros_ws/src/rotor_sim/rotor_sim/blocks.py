@@ -199,16 +199,19 @@ def stamp_rows(stamps_ns: np.ndarray) -> np.ndarray:
 
 
 def serialize_rows(
-    points: Sequence[np.ndarray], stamps_ns: np.ndarray, frame_id: str, align: int = 1
+    points: Sequence[np.ndarray] | np.ndarray, stamps_ns: np.ndarray, frame_id: str, align: int = 1
 ) -> np.ndarray:
     """:func:`serialize` of ``B`` blocks of ``n`` samples each, as ``(B, length)`` uint8 rows.
 
     Row ``i`` is the message of the block stamped ``stamps_ns[i]`` (ns) whose finite
     ``(n, 4)`` float64 rows (t, x, y, phase) are ``points[i]``: the same bytes as
     :func:`serialize` of that block, made with array copies instead of one join each.
+    ``points`` may also be one ``(B n, 4)`` array, the blocks' rows one after another (copied
+    in one go).
     """
     b = len(stamps_ns)
-    n = points[0].shape[0]
+    joined = isinstance(points, np.ndarray)
+    n = points.shape[0] // b if joined else points[0].shape[0]
     lay = _layout(frame_id)
     data_len = POINT_STEP * n
     head = b"".join(_cloud_head(lay, n, bytes(8)))  # the stamps go in below
@@ -218,7 +221,9 @@ def serialize_rows(
     rows[:, : len(head)] = np.frombuffer(head, np.uint8)
     rows[:, 4:12] = stamp_rows(stamps_ns)
     data = rows[:, len(head) : at]
-    for i, pts in enumerate(points):
+    if joined:
+        data[:] = np.ascontiguousarray(points, "<f8").reshape(b, -1).view(np.uint8)
+    for i, pts in enumerate(() if joined else points):
         data[i] = np.ascontiguousarray(pts, "<f8").reshape(-1).view(np.uint8)
     rows[:, at] = 1  # is_dense
     rows[:, at + 1 :] = 0

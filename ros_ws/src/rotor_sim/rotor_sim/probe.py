@@ -247,6 +247,15 @@ def wrap_phase(theta):
 
 
 @njit(cache=True)
+def wrap_phases(theta):
+    """:func:`wrap_phase` of each of ``theta`` (rad; a 1-D array), in one compiled call."""
+    out = np.empty(theta.shape[0])
+    for i in range(theta.shape[0]):
+        out[i] = wrap_phase(theta[i])
+    return out
+
+
+@njit(cache=True)
 def _probe_points(
     x,
     y,

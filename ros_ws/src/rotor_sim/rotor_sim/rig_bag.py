@@ -20,7 +20,7 @@ import numpy as np
 
 from .bag_reader import TopicInfo
 from .bag_writer import BagWriter
-from .rig_topics import TOPICS, block_columns, block_messages, like_runs
+from .rig_topics import TOPICS, batch_columns, block_columns, block_messages, like_runs
 from .simulator_config import SimulatorConfig
 
 log = logging.getLogger(__name__)
@@ -88,6 +88,13 @@ def _write_batch(writer: BagWriter, stream, names: dict[str, str], blocks: list)
             )
 
 
+def _write_columns(writer: BagWriter, stream, names: dict[str, str], cols) -> None:
+    """Write the like blocks of a batch given as columns (:meth:`RigStream.next_batch`): the
+    bytes :func:`_write_batch` writes of the same blocks."""
+    for keys, columns, end_ns in batch_columns(stream, cols, align=WIRE_ALIGN):
+        writer.write_columns([names[k] for k in keys], [wire_rows(c) for c in columns], end_ns)
+
+
 def write_bag(
     cfg: SimulatorConfig,
     out: str | Path,
@@ -129,11 +136,13 @@ def write_bag(
         for key, t in TOPICS.items():
             writer.add_topic(TopicInfo(names[key], t.type, (t.qos,)))
         while stream.time_ns < end_ns and error is None:
-            blocks = stream.next_blocks(BATCH_BLOCKS, end_ns)
-            if not blocks:
+            cols, blocks = stream.next_batch(BATCH_BLOCKS, end_ns)
+            if cols is None and not blocks:
                 break
+            if cols is not None:
+                _write_columns(writer, stream, names, cols)
             _write_batch(writer, stream, names, blocks)
-            error = blocks[-1].error  # only a batch's last block can carry one
+            error = blocks[-1].error if blocks else None  # only a batch's last block has one
             if progress is not None:
                 progress(min(1.0, stream.time_ns / end_ns))
         counts = dict(writer.counts)

@@ -25,7 +25,8 @@ from .blocks import (
     serialize_shaft,
     shaft_rows,
 )
-from .stream import RigBlock, RigStream
+from .stream import BlockColumns, RigBlock, RigStream
+from .truth import Truth
 from .truth_cdr import events_message, truth_message, truth_rows
 
 
@@ -112,32 +113,96 @@ def block_columns(
     their truth messages differ in layout after all; then make them one by one.
     """
     first = blocks[0]
-    stamps = np.array([b.last_ns for b in blocks], np.int64)
-    keys, columns = [], []
-    for plane in first.planes:
-        keys.append(plane)
-        columns.append(
-            serialize_rows(
-                [b.planes[plane].points for b in blocks],
-                np.array([b.planes[plane].stamp_ns for b in blocks], np.int64),
-                FRAMES[plane],
-                align,
-            )
+    planes = {
+        plane: (
+            [b.planes[plane].points for b in blocks],
+            np.array([b.planes[plane].stamp_ns for b in blocks], np.int64),
         )
+        for plane in first.planes
+    }
+    return _rows(
+        stream,
+        planes,
+        np.array([b.last_ns for b in blocks], np.int64),
+        np.array([b.theta for b in blocks]),
+        np.array([b.omega for b in blocks]),
+        np.array([b.end_ns for b in blocks], np.int64),
+        None if first.truth is None else [b.truth for b in blocks],
+        first.active,
+        align,
+    )
+
+
+def batch_columns(
+    stream: RigStream, cols: BlockColumns, align: int = 1
+) -> Iterator[tuple[list[str], list[np.ndarray], np.ndarray]]:
+    """:func:`block_columns` of the blocks of ``cols``, run by run of like truth messages (one
+    regime, in contact or not): ``(keys, columns, end_ns)`` per run, ``end_ns`` the blocks'
+    (int64 ns).  The rows :func:`block_messages` gives each block, without its objects."""
+    n = cols.samples
+    for run in _truth_runs(cols.truths, len(cols)):
+        made = _rows(
+            stream,
+            {
+                plane: (pts[run.start * n : run.stop * n], cols.stamp_ns[run])
+                for plane, pts in cols.points.items()
+            },
+            cols.last_ns[run],
+            cols.theta[run],
+            cols.omega[run],
+            cols.end_ns[run],
+            None if cols.truths is None else cols.truths[run],
+            cols.active,
+            align,
+        )
+        assert made is not None  # a run's truths share their layout
+        yield *made, cols.end_ns[run]
+
+
+def _truth_runs(truths: list[Truth] | None, count: int) -> Iterator[slice]:
+    """``range(count)`` cut where the truth messages' layout changes (:func:`like_blocks`)."""
+    if truths is None:
+        yield slice(0, count)
+        return
+    kinds = [(t.regime, t.contact_force > 0) for t in truths]
+    i = 0
+    for j in range(1, count + 1):
+        if j == count or kinds[j] != kinds[i]:
+            yield slice(i, j)
+            i = j
+
+
+def _rows(
+    stream: RigStream,
+    planes: dict[str, tuple[Sequence[np.ndarray] | np.ndarray, np.ndarray]],
+    last_ns: np.ndarray,
+    theta: np.ndarray,
+    omega: np.ndarray,
+    end_ns: np.ndarray,
+    truths: Sequence[Truth] | None,
+    active: list,
+    align: int,
+) -> tuple[list[str], list[np.ndarray]] | None:
+    """The rows of :func:`block_columns` from the blocks' values: per plane ``(points, stamps
+    ns)`` (points as :func:`~rotor_sim.blocks.serialize_rows` takes them), then per block the
+    last and end stamps (ns), shaft angle (rad) and speed (rad/s), and the truths (or None)."""
+    keys, columns = [], []
+    for plane, (points, stamps) in planes.items():
+        keys.append(plane)
+        columns.append(serialize_rows(points, stamps, FRAMES[plane], align))
     keys.append("shaft")
-    angles = np.array([b.theta for b in blocks])
-    columns.append(shaft_rows(stamps, angles, np.array([b.omega for b in blocks])))
+    columns.append(shaft_rows(last_ns, theta, omega))
     keys.append("clock")
-    columns.append(clock_rows(np.array([b.end_ns for b in blocks], np.int64)))
-    if first.truth is not None:
+    columns.append(clock_rows(end_ns))
+    if truths is not None:
         name = stream.scenario.name if stream.scenario is not None else ""
         runner = stream.runner
-        ends = {} if runner is None else {e.name: runner.end_time(e) for e in first.active}
+        ends = {} if runner is None else {e.name: runner.end_time(e) for e in active}
         rows = truth_rows(
-            stamps,
-            [b.truth for b in blocks],
+            last_ns,
+            truths,
             name,
-            first.active,
+            active,
             ends,
             stream.stream_time(0.0),
             TRUTH_HARDWARE_ID,

@@ -21,7 +21,7 @@ import numpy as np
 from .blocks import ProbeBlock
 from .errors import ParameterError, SimulationError
 from .model import STATE_NAMES
-from .probe import ProbeConfig, ProbePair, wrap_phase
+from .probe import ProbeConfig, ProbePair, wrap_phase, wrap_phases
 from .scenario import Event, Scenario
 from .schedule import Edge, ScenarioRunner
 from .sensor_faults import SensorFaults
@@ -36,6 +36,12 @@ _PLANE_COLUMNS = {
     plane: tuple(STATE_NAMES.index(n) for n in names)
     for plane, names in {"disc": ("xc", "yc"), "journal": ("xj", "yj")}.items()
 }
+
+
+def _ns_array(t: np.ndarray) -> np.ndarray:
+    """:meth:`RigStream._ns` of each of ``t`` (s), as int64 ns: the same rounding (to nearest,
+    ties to even) of the same products."""
+    return np.rint(t * 1e9).astype(np.int64)
 
 
 def block_size(sample_rate: float, publish_rate: float) -> int:
@@ -106,6 +112,45 @@ class RigBlock:
 
     def __len__(self) -> int:
         return self.samples
+
+
+@dataclass
+class BlockColumns:
+    """Consecutive whole blocks of one batch (:meth:`RigStream.next_batch`) as columns: what
+    the offline writer sends of them, without a :class:`RigBlock` and two probe blocks each.
+
+    Every block has ``samples`` samples on both planes, no scenario edge and no error, and the
+    same ``active`` events.  Arrays have one entry per block (times in ns of stream time, the
+    same values as the blocks' attributes of those names).
+
+    Attributes
+    ----------
+    samples : int
+        Samples per block.
+    stamp_ns, last_ns, end_ns : ndarray of int64
+        :attr:`RigBlock.stamp_ns`, ``last_ns``, ``end_ns`` (also each plane's stamp).
+    theta, omega : ndarray
+        Shaft angle at the last sample (rad, wrapped to [0, 2 pi)) and speed (rad/s).
+    points : dict
+        ``{plane: (blocks * samples, 4) rows}``: the blocks' probe rows one after another.
+    truths : list of Truth or None
+        Per block (None: the stream computes no truth).
+    active : list of Event
+        Scenario events holding at every block's last sample.
+    """
+
+    samples: int
+    stamp_ns: np.ndarray
+    last_ns: np.ndarray
+    end_ns: np.ndarray
+    theta: np.ndarray
+    omega: np.ndarray
+    points: dict[str, np.ndarray]
+    truths: list[Truth] | None
+    active: list[Event]
+
+    def __len__(self) -> int:
+        return int(self.stamp_ns.size)
 
 
 class RigStream:
@@ -247,8 +292,27 @@ class RigStream:
         ramp re-references the speed law), at the first block, or after a reset: those come one
         at a time.
         """
+        return self._batch(count, end_ns, False)[1]
+
+    def next_batch(
+        self, count: int, end_ns: int | None = None
+    ) -> tuple[BlockColumns | None, list[RigBlock]]:
+        """:meth:`next_blocks` with its leading run of like whole blocks as columns.
+
+        Returns ``(columns, blocks)``: the batch's first blocks as :class:`BlockColumns` (None
+        when fewer than two qualify: no edge, no error, no sensor fault, the same active
+        events), then the rest of them as :class:`RigBlock`.  The same blocks, values and
+        stream state as :meth:`next_blocks` (tested), without the Python objects of each block
+        of the run: what the offline writer wants.
+        """
+        return self._batch(count, end_ns, True)
+
+    def _batch(
+        self, count: int, end_ns: int | None, columns: bool
+    ) -> tuple[BlockColumns | None, list[RigBlock]]:
+        """:meth:`next_batch`; with ``columns`` False every block as a :class:`RigBlock`."""
         if self.sim.error is not None:
-            return []
+            return None, []
         if end_ns is not None:
             block_ns = self.samples_per_block * self.sample_period * 1e9
             count = min(count, max(1, math.ceil((end_ns - self._next_ns) / block_ns - 1e-9)))
@@ -264,7 +328,7 @@ class RigStream:
             block = self.next_block()
             if block is not None and edges:
                 block.edges[:0] = edges
-            return [] if block is None else [block]
+            return None, [] if block is None else [block]
         s = self.sim.advance(count * steps, self.stride)
         m = len(s)
         n = self.samples_per_block
@@ -295,8 +359,12 @@ class RigStream:
                 self.sim.params,
                 self.sim.packed,
             )
+        # the leading whole blocks without the batch's edges (on its last block) as columns
+        run = whole // n - (1 if edges and whole == m else 0) if columns and points else 0
+        cols = self._columns(s, run, points, truths) if run >= 2 else None
+        skip = 0 if cols is None else len(cols)
         blocks = []
-        for i, start in enumerate(range(0, m, n)):
+        for i, start in enumerate(range(skip * n, m, n), skip):
             stop = min(start + n, m)
             last = stop == m
             blocks.append(
@@ -313,7 +381,37 @@ class RigStream:
                     truths[i] if stop <= whole and truths else None,
                 )
             )
-        return blocks
+        return cols, blocks
+
+    def _columns(
+        self, s: Samples, run: int, points: dict[str, np.ndarray], truths: list[Truth]
+    ) -> BlockColumns | None:
+        """The first ``run`` blocks of the batch ``s`` as :class:`BlockColumns`, the stream's
+        state moved on as by their :meth:`_block` calls; None if their active events differ."""
+        n = self.samples_per_block
+        end = run * n
+        first, last = s.t[:end:n], s.t[n - 1 : end : n]
+        active = self.runner.active(float(last[0])) if self.runner is not None else []
+        # an event holds from its start on (no edge inside the run): the same at both ends,
+        # the same at every block between
+        if self.runner is not None and self.runner.active(float(last[-1])) != active:
+            return None
+        stamp = self._offset_ns + _ns_array(first)
+        cols = BlockColumns(
+            samples=n,
+            stamp_ns=stamp,
+            last_ns=stamp + _ns_array(last - first),
+            end_ns=self._offset_ns + _ns_array(last + self.sample_period),
+            theta=wrap_phases(s.theta[n - 1 : end : n]),
+            omega=s.omega[n - 1 : end : n],
+            points={plane: pts[:end] for plane, pts in points.items()},
+            truths=truths[:run] if truths else None,
+            active=active,
+        )
+        self.samples_emitted += end
+        self.blocks_emitted += run
+        self._next_ns = int(cols.end_ns[-1])
+        return cols
 
     def _block(
         self,
