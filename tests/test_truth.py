@@ -10,6 +10,7 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.serialization import deserialize_message
 
+from rotor_sim import model
 from rotor_sim import truth as truth_mod
 from rotor_sim.cases import resolve_run
 from rotor_sim.simulation import RotorSimulation
@@ -109,3 +110,98 @@ def test_truth_message_is_what_rclpy_serializes():
     assert [(kv.key, kv.value) for kv in msg.status[0].values] == values
     # byte-level equality with rclpy's serialize_message, for random statuses: the analyzer
     # node's test of the same writer (rotor_sim.msgencode.diagnostic_array)
+
+
+def _block_truths_written_out(ev, t, state, theta, omega, block, params, packed):
+    """The truths of consecutive blocks as evaluate_blocks made them block by block before
+    (numpy scalars for the regime's inputs, keyword Truth), from the same fit values."""
+    values = np.empty((len(t) // block, 2, truth_mod._NF))
+    truth_mod._truth_blocks(
+        ev._ring_t,
+        ev._ring_g,
+        ev._ring_b,
+        ev._ring_zz,
+        ev._pos,
+        theta,
+        t,
+        state,
+        omega,
+        ev._axes,
+        block,
+        values,
+    )
+    c, u = params.clearance, params.unbalance
+    out = []
+    for i, s in enumerate(range(0, len(t), block)):
+        e, v = s + block, values[i]
+        speed = float(omega[e - 1]) / (2 * math.pi)
+        contact = 0.0
+        if params.rub_clearance > 0.0:
+            forces = np.empty((block, 2))
+            model.contact_forces(state[s:e], omega[s:e], packed, forces)
+            contact = float(forces[:, 0].max())
+        xj, yj = float(state[e - 1, 4]), float(state[e - 1, 5])
+        regime = truth_mod.classify(
+            contact,
+            v[1, 12] / c,
+            v[1, 13],
+            speed,
+            params.natural_frequency,
+            v[0, 10] / u if u > 0 else 0.0,
+            float(t[e - 1]) >= truth_mod.SETTLE_TIME,
+        )
+        out.append(
+            truth_mod.Truth(
+                regime=regime,
+                speed=speed,
+                eccentricity=math.hypot(xj, yj) / c,
+                attitude=math.degrees(math.atan2(xj, -yj)),
+                contact_force=contact,
+                values=v,
+            )
+        )
+    return out
+
+
+RUB = {
+    "rub_clearance": 3.0e-6,
+    "rub_stiffness": 1.0e6,
+    "rub_friction": 0.05,
+    "rub_radius": 0.02,
+    "rub_offset_y": -6.55e-5,
+}
+
+
+@pytest.mark.parametrize(
+    "case,bearing,overrides",
+    [(2, "uncavitated", {}), (4, "cavitated", RUB), (4, "cavitated", {"speed": 45.0})],
+)
+def test_block_truths_are_the_per_block_formulas(case, bearing, overrides):
+    # evaluate_blocks takes each block's last sample and the regime's inputs out of the arrays
+    # once per call: every field of every truth must be what the per-block formulas give
+    s, params = _stream(case, bearing, overrides)
+    sim, ev, n = s.sim, s.truth, s.samples_per_block
+    regimes = set()
+    for _ in range(6):  # 3 s in batches of 10 blocks
+        p = sim.advance(10 * n, 1)
+        assert p.error is None
+        ring = (ev._ring_t.copy(), ev._ring_g.copy(), ev._ring_b.copy(), ev._ring_zz.copy())
+        mirror = truth_mod.TruthEvaluator(ev.probes, n * sim.dt)
+        mirror._ring_t, mirror._ring_g, mirror._ring_b, mirror._ring_zz = ring
+        mirror._pos = ev._pos
+        got = ev.evaluate_blocks(p.t, p.state, p.theta, p.omega, n, params, sim.packed)
+        want = _block_truths_written_out(
+            mirror, p.t, p.state, p.theta, p.omega, n, params, sim.packed
+        )
+        for g, w in zip(got, want, strict=True):
+            assert (g.regime, g.speed, g.eccentricity, g.attitude, g.contact_force) == (
+                w.regime,
+                w.speed,
+                w.eccentricity,
+                w.attitude,
+                w.contact_force,
+            )
+            assert g.values.tobytes() == w.values.tobytes()
+            regimes.add(g.regime)
+    # the rub from the first block on; otherwise startup, then the settled regime
+    assert regimes == {"rub"} if overrides is RUB else len(regimes) >= 2, regimes

@@ -360,35 +360,37 @@ class TruthEvaluator:
         # asked of the parameters once per call, not per block
         rub = params.rub_clearance > 0.0
         c, fn, u = params.clearance, params.natural_frequency, params.unbalance
+        # each block's last sample and the fit's numbers the regime needs, taken out of the
+        # arrays once per call as Python floats (the same values; the same divisions, by
+        # numpy's array operation instead of one numpy scalar each)
+        last = slice(block - 1, None, block)
+        w_last, t_last = omega[last].tolist(), t[last].tolist()
+        xj_last, yj_last = state[last, 4].tolist(), state[last, 5].tolist()
+        sub = (values[:, 1, 12] / c).tolist()
+        whirl = values[:, 1, 13].tolist()
+        gain = (values[:, 0, 10] / u).tolist() if u > 0 else [0.0] * len(starts)
         truths = []
         for i, s in enumerate(starts):
-            e = s + block
-            v = values[i]
-            w = float(omega[e - 1])
-            speed = w / (2 * math.pi)
+            speed = w_last[i] / (2 * math.pi)
             contact = 0.0
             if rub:
+                e = s + block
                 forces = np.empty((block, 2))
                 model.contact_forces(state[s:e], omega[s:e], packed, forces)
                 contact = float(forces[:, 0].max())
-            xj, yj = float(state[e - 1, 4]), float(state[e - 1, 5])
+            xj, yj = xj_last[i], yj_last[i]
             regime = classify(
-                contact,
-                v[1, 12] / c,
-                v[1, 13],
-                speed,
-                fn,
-                v[0, 10] / u if u > 0 else 0.0,
-                float(t[e - 1]) >= SETTLE_TIME,
+                contact, sub[i], whirl[i], speed, fn, gain[i], t_last[i] >= SETTLE_TIME
             )
+            # positional: the frozen dataclass's keyword form costs a third more, per block
             truths.append(
                 Truth(
-                    regime=regime,
-                    speed=speed,
-                    eccentricity=math.hypot(xj, yj) / c,
-                    attitude=math.degrees(math.atan2(xj, -yj)),
-                    contact_force=contact,
-                    values=v,
+                    regime,
+                    speed,
+                    math.hypot(xj, yj) / c,  # eccentricity
+                    math.degrees(math.atan2(xj, -yj)),  # attitude
+                    contact,
+                    values[i],
                 )
             )
         return truths

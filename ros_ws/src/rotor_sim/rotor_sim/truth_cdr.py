@@ -148,9 +148,9 @@ def truth_rows(
     rows[:, :4] = np.frombuffer(CDR_LE, np.uint8)
     rows[:, 4 : _STAMPED.size] = stamp_rows(stamps_ns)
     rows[:, _STAMPED.size :] = laid_out
-    numbers = np.empty((b, 4 + first.values.size))
-    for i, t in enumerate(truths):
-        numbers[i] = _numbers(t)
+    numbers = np.empty((b, 4 + first.values.size))  # each row _numbers(t), made at once
+    numbers[:, :4] = [(t.speed, t.eccentricity, t.attitude, t.contact_force) for t in truths]
+    numbers[:, 4:] = np.array([t.values for t in truths]).reshape(b, -1)
     at = np.arange(b)[:, None] * rows.shape[1] + _STAMPED.size + slots[None, :]
     numtext.format_into(rows.reshape(-1), at.ravel(), _fixed_width(numbers.reshape(-1)))
     return rows
