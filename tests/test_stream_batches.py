@@ -204,3 +204,18 @@ def test_offline_bag_is_the_same_without_the_batch_path(name, tmp_path, monkeypa
     assert files == sorted(p.name for p in columns.iterdir()) and len(files) == 2
     for f in files:
         assert (columns / f).read_bytes() == (messages / f).read_bytes(), f
+
+
+def test_wire_rows_is_wire_form_of_each_row():
+    # rig_bag.wire_rows pads a batch's rows by hand (not np.pad): each row must be wire_form of
+    # its bytes, every width modulo 4 included
+    import numpy as np
+
+    from rotor_sim.rig_bag import wire_form, wire_rows
+
+    rng = np.random.default_rng(2)
+    for width in (0, 1, 2, 3, 4, 5, 71, 72, 1581):
+        rows = rng.integers(1, 256, (3, width), dtype=np.uint8)
+        got = wire_rows(rows)
+        assert got.dtype == np.uint8 and got.shape == (3, width + (-width % 4))
+        assert [r.tobytes() for r in got] == [wire_form(r.tobytes()) for r in rows]

@@ -118,12 +118,12 @@ class _FileStats:
     count: int = 0
     topic_counts: dict = field(default_factory=dict)
 
-    def add(self, topics, log_time: int, last_time: int | None = None) -> None:
-        """Count one message of each of ``topics``, logged at ``log_time`` (ns) or, with
+    def add(self, topics, log_time: int, last_time: int | None = None, each: int = 1) -> None:
+        """Count ``each`` messages of each of ``topics``, logged at ``log_time`` (ns) or, with
         ``last_time``, between the two (ns): the file's time span takes in both."""
-        self.count += len(topics)
+        self.count += len(topics) * each
         for topic in topics:
-            self.topic_counts[topic] = self.topic_counts.get(topic, 0) + 1
+            self.topic_counts[topic] = self.topic_counts.get(topic, 0) + each
         last = log_time if last_time is None else last_time
         if self.start is None:
             self.start, self.end = log_time, last
@@ -355,7 +355,7 @@ class BagWriter:
         except OSError as exc:
             self._guard_failed(exc)  # the statistics are then recounted from the file's bytes
         if times.size:
-            self.files[-1].add(list(topics) * times.size, int(times.min()), int(times.max()))
+            self.files[-1].add(topics, int(times.min()), int(times.max()), times.size)
             for t in topics:
                 self.counts[t] += times.size
 

@@ -58,7 +58,12 @@ def wire_form(data: bytes) -> bytes:
 def wire_rows(rows: np.ndarray) -> np.ndarray:
     """:func:`wire_form` of every row of a ``(B, length)`` uint8 array of messages."""
     pad = -rows.shape[1] % WIRE_ALIGN
-    return np.pad(rows, ((0, 0), (0, pad))) if pad else rows
+    if not pad:
+        return rows
+    out = np.empty((rows.shape[0], rows.shape[1] + pad), np.uint8)  # np.pad: 4 times the time
+    out[:, : rows.shape[1]] = rows
+    out[:, rows.shape[1] :] = 0
+    return out
 
 
 def _write_batch(writer: BagWriter, stream, names: dict[str, str], blocks: list) -> None:
