@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 from numba import njit
@@ -128,16 +129,18 @@ class ProbePair:
         ax, ay = axis(config.x_angle)
         bx, by = axis(config.y_angle)
         # the kernel's geometry arguments, worked out once per setting rather than per block
-        self._geometry = (
-            ax,
-            ay,
-            bx,
-            by,
-            config.gap_offset,
-            config.runout,
-            math.radians(config.runout_phase),
-            math.atan2(ax, -ay),
-            math.atan2(bx, -by),
+        self._geometry = np.array(
+            [
+                ax,
+                ay,
+                bx,
+                by,
+                config.gap_offset,
+                config.runout,
+                math.radians(config.runout_phase),
+                math.atan2(ax, -ay),
+                math.atan2(bx, -by),
+            ]
         )
 
     def read(
@@ -190,17 +193,51 @@ class ProbePair:
         sample.  The rows, noise included, are those of one :meth:`read_points` call per block,
         bit for bit: the noise is drawn as before, a block's X then its Y, block after block.
         """
-        c = self.config
-        n = np.shape(x)[0]
-        if c.noise_rms:
-            noise = self._rng.normal(0.0, c.noise_rms, size=(n // block, 2, block))
-        else:
-            noise = _NO_NOISE
-        return _probe_points(x, y, theta, t, block, *self._geometry, noise, out)
+        return read_planes((self,), (x,), (y,), theta, t, block, (out,))[0]
 
     def to_model_axes(self, px: np.ndarray, py: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Invert the ideal probe geometry: readings back to model x, y (m)."""
         return probes_to_xy(px, py, self.config.x_angle, self.config.y_angle)
+
+    def _noise(self, n: int, block: int) -> np.ndarray:
+        """The noise of ``n`` samples in blocks of ``block``: ``(blocks, 2, block)`` (X, Y), m."""
+        c = self.config
+        if c.noise_rms:
+            return self._rng.normal(0.0, c.noise_rms, size=(n // block, 2, block))
+        return _NO_NOISE
+
+
+def read_planes(
+    pairs: Sequence[ProbePair],
+    xs: Sequence[np.ndarray],
+    ys: Sequence[np.ndarray],
+    theta: np.ndarray,
+    t: np.ndarray,
+    block: int,
+    outs: Sequence[np.ndarray],
+) -> list[bool]:
+    """:meth:`ProbePair.read_blocks` of several planes sampled together, in one compiled pass.
+
+    Plane ``p`` is read by ``pairs[p]`` at displacements ``xs[p], ys[p]`` (m) into ``outs[p]``;
+    ``theta`` (rad) and ``t`` (s) are the planes' common shaft angles and times.  The rows are
+    :meth:`ProbePair.read_blocks`' of each plane, bit for bit (each pair draws its own noise as
+    there); the time and phase columns, the same for every plane, are worked out once.
+    Returns, per plane, False if any value written is not finite.
+    """
+    n = np.shape(theta)[0]
+    finite = np.empty(len(pairs), np.bool_)
+    _probe_points(
+        tuple(xs),
+        tuple(ys),
+        theta,
+        t,
+        block,
+        np.array([p._geometry for p in pairs]),
+        tuple(p._noise(n, block) for p in pairs),
+        tuple(outs),
+        finite,
+    )
+    return finite.tolist()
 
 
 _NO_NOISE = np.empty((0, 2, 1))
@@ -256,70 +293,57 @@ def wrap_phases(theta):
 
 
 @njit(cache=True)
-def _probe_points(
-    x,
-    y,
-    theta,
-    t,
-    block,
-    ax,
-    ay,
-    bx,
-    by,
-    gap,
-    runout,
-    runout_phase,
-    px_theta,
-    py_theta,
-    noise,
-    out,
-):
-    """Kernel of :meth:`ProbePair.read_blocks` (angles in rad, lengths in m).
+def _probe_points(xs, ys, theta, t, block, geometry, noises, outs, finite):
+    """Kernel of :func:`read_planes` (angles in rad, lengths in m).
 
+    ``xs``, ``ys``, ``noises`` and ``outs`` have one entry per plane; ``geometry[p]`` is plane
+    ``p``'s ``(ax, ay, bx, by, gap, runout, runout_phase, px_theta, py_theta)``, where
     ``px_theta``/``py_theta`` are the shaft angles at which the runout high spot passes each
-    probe (CCW from -y, like theta); ``noise`` is ``(blocks, 2, block)`` (X, Y) or empty (none).
+    probe (CCW from -y, like theta); a noise is ``(blocks, 2, block)`` (X, Y) or empty (none).
+    ``finite[p]`` is set False when a value of plane ``p`` is not finite.
     """
-    # One simple loop per column and term, each vectorised by the compiler, in the order of
-    # the arithmetic: the same sums as one loop adding the terms sample by sample.
-    n = x.shape[0]
+    # Block by block, so that a block's rows stay in the core's cache between the passes: the
+    # rows of every plane in one pass (the time and phase once per sample), then each optional
+    # term in a pass of its own, in the order of the arithmetic (the same sums as one loop
+    # adding the terms sample by sample), then the finiteness check.
+    n = theta.shape[0]
+    planes = len(outs)
+    acc = np.zeros(planes)
     for s in range(0, n, block):
+        e = min(s + block, n)
         t0 = t[s]
-        for i in range(s, min(s + block, n)):
-            out[i, 0] = t[i] - t0
-    for i in range(n):
-        out[i, 1] = x[i] * ax + y[i] * ay
-        out[i, 2] = x[i] * bx + y[i] * by
-    if gap != 0.0:
-        for i in range(n):
-            out[i, 1] = out[i, 1] + gap
-            out[i, 2] = out[i, 2] + gap
-    if runout != 0.0:
-        for i in range(n):
-            out[i, 1] = out[i, 1] + runout * math.cos(theta[i] - runout_phase - px_theta)
-            out[i, 2] = out[i, 2] + runout * math.cos(theta[i] - runout_phase - py_theta)
-    if noise.shape[0] > 0:
-        for i in range(n):
-            b = i // block
-            j = i - b * block
-            out[i, 1] = out[i, 1] + noise[b, 0, j]
-            out[i, 2] = out[i, 2] + noise[b, 1, j]
-    slow = False
-    for i in range(n):
-        th = theta[i]
-        fast = 0.0 <= th < _FAST_LIMIT
-        # a remainder instruction in this loop would slow every sample: the rare others below
-        out[i, 3] = _wrap_fast(th) if fast else 0.0
-        slow |= not fast
-    if slow:
-        for i in range(n):
+        for i in range(s, e):
             th = theta[i]
-            if not 0.0 <= th < _FAST_LIMIT:
-                out[i, 3] = wrap_phase(th)
-    # all finite <=> the sum of every value times 0 is 0 (an inf or NaN makes it NaN)
-    acc = 0.0
-    for i in range(n):
-        acc += out[i, 1] * 0.0 + out[i, 2] * 0.0 + (out[i, 3] + out[i, 0]) * 0.0
-    return acc == 0.0
+            dt = t[i] - t0
+            # the exact fast remainder, else (below 0, huge, NaN) the floating one
+            ph = _wrap_fast(th) if 0.0 <= th < _FAST_LIMIT else wrap_phase(th)
+            for p in range(planes):
+                out, x, y, g = outs[p], xs[p][i], ys[p][i], geometry[p]
+                out[i, 0] = dt
+                out[i, 1] = x * g[0] + y * g[1]
+                out[i, 2] = x * g[2] + y * g[3]
+                out[i, 3] = ph
+        for p in range(planes):
+            out, noise = outs[p], noises[p]
+            gap, runout, runout_phase, px_theta, py_theta = geometry[p, 4:]
+            if gap != 0.0:
+                for i in range(s, e):
+                    out[i, 1] = out[i, 1] + gap
+                    out[i, 2] = out[i, 2] + gap
+            if runout != 0.0:
+                for i in range(s, e):
+                    out[i, 1] = out[i, 1] + runout * math.cos(theta[i] - runout_phase - px_theta)
+                    out[i, 2] = out[i, 2] + runout * math.cos(theta[i] - runout_phase - py_theta)
+            if noise.shape[0] > 0:
+                b = s // block
+                for i in range(s, e):
+                    out[i, 1] = out[i, 1] + noise[b, 0, i - s]
+                    out[i, 2] = out[i, 2] + noise[b, 1, i - s]
+            # all finite <=> the sum of every value times 0 is 0 (an inf or NaN makes it NaN)
+            for i in range(s, e):
+                acc[p] += out[i, 1] * 0.0 + out[i, 2] * 0.0 + (out[i, 3] + out[i, 0]) * 0.0
+    for p in range(planes):
+        finite[p] = acc[p] == 0.0
 
 
 def probes_to_xy(px, py, x_angle: float = 45.0, y_angle: float = -45.0):

@@ -21,7 +21,7 @@ import numpy as np
 from .blocks import ProbeBlock
 from .errors import ParameterError, SimulationError
 from .model import STATE_NAMES
-from .probe import ProbeConfig, ProbePair, wrap_phase, wrap_phases
+from .probe import ProbeConfig, ProbePair, read_planes, wrap_phase, wrap_phases
 from .scenario import Event, Scenario
 from .schedule import Edge, ScenarioRunner
 from .sensor_faults import SensorFaults
@@ -341,14 +341,19 @@ class RigStream:
         # block (a fault may drop or alter a block), the truth still in one call
         points, truths = {}, []
         if whole and not self.sensor_faults.events:
-            for plane in PLANES:
-                cx, cy = _PLANE_COLUMNS[plane]
-                pts = np.empty((whole, 4))
-                if not self.probes[plane].read_blocks(
-                    s.state[:whole, cx], s.state[:whole, cy], s.theta[:whole], s.t[:whole], n, pts
-                ):
+            points = {plane: np.empty((whole, 4)) for plane in PLANES}
+            finite = read_planes(
+                [self.probes[plane] for plane in PLANES],
+                [s.state[:whole, _PLANE_COLUMNS[plane][0]] for plane in PLANES],
+                [s.state[:whole, _PLANE_COLUMNS[plane][1]] for plane in PLANES],
+                s.theta[:whole],
+                s.t[:whole],
+                n,
+                list(points.values()),
+            )
+            for plane, ok in zip(PLANES, finite):
+                if not ok:
                     self._not_finite(plane)
-                points[plane] = pts
         if whole and self.truth is not None:
             truths = self.truth.evaluate_blocks(
                 s.t[:whole],
