@@ -34,7 +34,7 @@ from pathlib import Path
 
 from rotor_sim import dataset
 from rotor_sim.rig_bag import BATCH_BLOCKS, WIRE_ALIGN, wire_form, wire_rows, write_bag
-from rotor_sim.rig_topics import block_columns, block_messages, like_runs
+from rotor_sim.rig_topics import batch_columns, block_columns, block_messages, like_runs
 from rotor_sim.scenario import load, parse
 from rotor_sim.simulator_config import SimulatorConfig, scenario_values
 
@@ -68,10 +68,14 @@ def stream_only(cfg: SimulatorConfig, messages: bool) -> None:
     s = cfg.make_stream()
     end = int(round(cfg.duration * 1e9))
     while s.time_ns < end:
-        blocks = s.next_blocks(BATCH_BLOCKS, end)
-        if not blocks:
+        cols, blocks = s.next_batch(BATCH_BLOCKS, end)
+        if cols is None and not blocks:
             break
-        if messages:  # as rig_bag makes them: runs of like blocks as rows, others one by one
+        if messages and cols is not None:  # as rig_bag makes them: the columns' rows
+            for _, columns, _ in batch_columns(s, cols, align=WIRE_ALIGN):
+                for c in columns:
+                    wire_rows(c)
+        if messages:  # then runs of like blocks as rows, others one by one
             for run in like_runs(blocks):
                 made = block_columns(s, run, align=WIRE_ALIGN) if len(run) > 1 else None
                 if made is not None:
