@@ -98,7 +98,7 @@ FIELDS = ("v1x", "v1y", "v2x", "v2y", "forward_1x", "backward_1x")
         (1000, 100, [50]),  # the default shape: reports every two blocks, windows on run edges
         (1000, 100, [30]),  # reports every 120 samples: windows start inside a run
         (1000, 100, [7, 130, 1, 64, 250, 3]),  # irregular blocks
-        (997, 1, [13]),  # a report per sample: runs of n / MAX_RUNS samples
+        (997, 1, [13]),  # a hop of one sample (a report per block): runs of n / MAX_RUNS samples
         (64, 500, [40, 700, 5]),  # hops longer than the window, a run longer than the window
     ],
 )
