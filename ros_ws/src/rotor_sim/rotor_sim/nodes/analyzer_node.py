@@ -7,7 +7,8 @@ offline (``python -m rotor_sim analyze``) on arrays and bags.
 Cheap by design (it runs beside the simulator, 40 blocks and ~460 messages a second): blocks
 are taken serialized and parsed straight to arrays, the small messages are published as
 serialized bytes (:mod:`rotor_sim.msgencode`; the same bytes rclpy would send), and the node
-is spun by rclpy's EventsExecutor (:data:`RotorSimNode.EXECUTOR`).
+is spun by rclpy's EventsExecutor (:data:`RotorSimNode.EXECUTOR`).  The ``analysis/<plane>/*``
+outputs are made only while something subscribes to them (:class:`ros_common.LazyOutput`).
 
 Blocks are analysed in bursts: the subscription only queues a block's bytes, and a plane's
 queue goes through the analyzer when it holds the signal of the plane's next report
