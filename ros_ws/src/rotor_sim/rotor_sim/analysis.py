@@ -210,9 +210,9 @@ _DEG = 180.0 / math.pi
 def _lags_deg(*vs: complex) -> list[float]:
     """The phase lag of each vector, deg in [0, 360): ``-angle(v)``.
 
-    ``np.degrees(-np.angle(vs)) % 360`` by the same operations on floats: numpy's angle is the
-    C library's ``atan2(im, re)``, as ``math.atan2`` is, and ``%`` is numpy's floor remainder
-    on floats (no arrays: a tenth of the time for four vectors).
+    ``np.degrees(-np.angle(vs)) % 360`` on floats, without arrays (a tenth of the time for four
+    vectors): ``math.atan2`` is the C library's, within rounding of numpy's (SIMD) arctan2 and
+    equal to it on the axes and signed zeros; ``%`` is numpy's floor remainder on floats.
     """
     return [((-math.atan2(v.imag, v.real)) * _DEG) % 360.0 for v in vs]
 

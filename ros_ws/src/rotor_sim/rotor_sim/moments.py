@@ -130,12 +130,8 @@ def _run_sums(x, y, z, c, r2, lo, hi, e, j0, cs, rs):
             if part == 0:  # c, c^2
                 p = _accumulate(p, cr, ci, er, ei)
                 q = _accumulate(q, c2r, c2i, er, ei)
-            elif part == 1:  # x c, x c^2
-                s = x[i]
-                p = _accumulate(p, s * cr, s * ci, er, ei)
-                q = _accumulate(q, s * c2r, s * c2i, er, ei)
-            elif part == 2:  # y c, y c^2
-                s = y[i]
+            elif part < 3:  # x c, x c^2 (part 1); y c, y c^2 (part 2)
+                s = x[i] if part == 1 else y[i]
                 p = _accumulate(p, s * cr, s * ci, er, ei)
                 q = _accumulate(q, s * c2r, s * c2i, er, ei)
             else:  # z c, z conj(c)
@@ -169,14 +165,13 @@ def _moments(cs, rs, first, count, head_cs, head_rs, head, n, es, sw):
     that for real signals).
     """
     size = cs.shape[0]
-    tc = head_cs.copy() if head else np.zeros((8, 3), dtype=np.complex128)
-    tr = head_rs.copy()
-    for k in range(count):
+    if head:
+        tc, tr, k0 = head_cs.copy(), head_rs.copy(), 0
+    else:  # the window starts with a run
+        tc, tr, k0 = cs[first % size].copy(), rs[first % size].copy(), 1
+    for k in range(k0, count):
         r = (first + k) % size
         tc += cs[r]
-        if k == 0 and not head:
-            tr[:] = rs[r]
-            continue
         for m in range(4):
             tr[m] += rs[r, m]
         tr[4] = max(tr[4], rs[r, 4])
@@ -225,9 +220,10 @@ def window_moments(
         ``h^2 + v^2``, m^2; None when not needed (no clearance: ``r2_max`` is NaN).
     """
     n = len(carrier)
+    columns = (x, y, z, carrier, x if r2 is None else r2)  # x: a stand-in, its r2_max dropped
     sums = WindowSums(n, n)
-    sums.add((x, y, z, carrier, x if r2 is None else r2), n)
-    m = sums.moments((x, y, z, carrier, x if r2 is None else r2))
+    sums.add(columns, n)
+    m = sums.moments(columns)
     return m if r2 is not None else replace(m, r2_max=float("nan"))
 
 
